@@ -146,8 +146,8 @@ def force(x, v, m, rho, p, c, h, fixed, lo, size, ncell, period, cell, order, st
         reach_i = 0.5 * SUPPORT * (h_i + hc[cell[i]])
         a1, b1 = 0, 0
         if d == 2:
-            a1, b1 = _cell_range(_unit(x[i, 0], lo[1], size[1], period[1]), reach_i, size[1], ncell[1], period[1])
-        a2, b2 = _cell_range(_unit(x[i, d - 1], lo[2], size[2], period[2]), reach_i, size[2], ncell[2], period[2])
+            a1, b1 = _cell_range(_unit(x[i, 0], lo[1], size[1], period[1]), reach_i, 1.0 / size[1], ncell[1], period[1])
+        a2, b2 = _cell_range(_unit(x[i, d - 1], lo[2], size[2], period[2]), reach_i, 1.0 / size[2], ncell[2], period[2])
         n2 = ncell[2]
         sa0, sb0, sa1, sb1 = a2, b2, 0, -1
         if a2 < 0:

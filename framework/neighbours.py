@@ -17,9 +17,15 @@ How (docs/performance.md has the measurements behind each choice):
   it visits the rows of cells that reach that sphere and, in each, the run of cells
   along the last axis cut to the chord (one contiguous range of the sorted copy).
 - Pairs with h_j > h_i that are neighbours by (20) but lie beyond support * h_i are
-  found from j's side (i is within support * h_j); the gather flags them and a serial
-  transpose appends them to row i, in increasing j. Rows are exactly the brute-force
-  sets: own gathers in cell order, then those.
+  found from j's side (i is within support * h_j); the gather flags them (stored as ~i
+  in row j) and a serial transpose appends them to row i, in increasing j. Rows are
+  exactly the brute-force sets: own gathers in cell order, then those.
+- The gather pass is compiled per dimension and periodic axes (:func:`gather_pass`, a
+  generated module): the candidate loop then keeps its values in registers and has no
+  branch on either. Per candidate it makes one test of (20), support * (h_i + min(h_i,
+  h_j)) / 2, with unsigned indices (no negative-index wraparound); a particle's runs of
+  cells are listed before any is scanned, so their bounds do not wait for the candidate
+  loops' exits.
 - One gather pass per call: each row is written into a slot sized from its count at
   the previous call (plus slack) and compacted; a row that outgrew its slot (first
   call, particles added or permuted, a sudden compression) costs a second pass with
@@ -39,11 +45,17 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from framework import codegen
+
 #: cells are at least support * h_max / CELL_SPREAD wide: a particle visits at most
 #: ~(4 CELL_SPREAD + 1)^d cells however much h varies.
 CELL_SPREAD = 16.0
 #: cell width across the rows and along the last axis, in units of that smallest radius
 CELL_FRACTION, CELL_FRACTION_LAST = 0.5, 0.25
+#: at most this many cells per particle (memory: 8 bytes each)
+CELLS_PER_PARTICLE = 2
+#: particles per block of the gather (one scratch list of runs each), runs per batch
+_BLOCK, _RUNS = 256, 64
 #: relative padding of the cell ranges (rounding of x +- R never loses a cell)
 _PAD = 1e-9
 
@@ -110,7 +122,8 @@ class NeighbourSearch:
         if self._period is None or self._n != n:
             self._setup(n, d)
         period, buf = self._period, self._buffer
-        lo, size, ncell, n_cells, axis = _layout(position, h, period, self.support, self._widths, 2 * n + 64)
+        lo, size, ncell, n_cells, axis = _layout(position, h, period, self.support, self._widths,
+                                                 CELLS_PER_PARTICLE * n + 64)
         if axis >= 0:
             raise ValueError(f"smoothing length too large for the periodic box along axis {axis - (3 - d)}: "
                              f"{self.support} * h_max > half the period {period[axis]:g}")
@@ -122,26 +135,27 @@ class NeighbourSearch:
         grid = (position, h, xs, hs, self.support, lo, size, ncell, period, order, start)
         self.passes = 1
         exact = self._slots is None
+        gather = self._gather
         if exact:
-            _gather(*grid, counts, n_flag, slots, self._none_i, self._none_u, 0)
+            gather(*grid, counts, n_flag, slots, self._none, 0)
             self.passes = 2
         else:
             counts[:] = self._slots
         n_slots = _prefix(counts, slots)
-        rows, flags = buf("rows", n_slots, np.int32), buf("flags", n_slots, np.uint8)
-        if not _gather(*grid, counts, n_flag, slots, rows, flags, 1):  # a row outgrew its slot
+        rows = buf("rows", n_slots, np.int32)
+        if not gather(*grid, counts, n_flag, slots, rows, 1):  # a row outgrew its slot
             n_slots = _prefix(counts, slots)
-            rows, flags = buf("rows", n_slots, np.int32), buf("flags", n_slots, np.uint8)
-            _gather(*grid, counts, n_flag, slots, rows, flags, 1)
+            rows = buf("rows", n_slots, np.int32)
+            gather(*grid, counts, n_flag, slots, rows, 1)
             exact = True
             self.passes += 1
         offsets, extra = self._offsets, self._extra
-        n_pairs = _finish(counts, n_flag, rows, flags, slots, exact, self._next_slots, extra, offsets)
+        n_pairs = _finish(counts, n_flag, rows, slots, exact, self._next_slots, extra, offsets)
         self._slots = self._next_slots
         if n_pairs < 0:  # exact rows and nothing to transpose: they are the result
             return Neighbours(slots, rows)
         pairs = buf("pairs", n_pairs, np.int32)
-        _merge(slots, counts, rows, flags, n_flag, offsets, pairs, extra)
+        _merge(slots, counts, rows, n_flag, offsets, pairs, extra)
         return Neighbours(offsets, pairs)
 
     def _setup(self, n: int, d: int) -> None:
@@ -154,7 +168,8 @@ class NeighbourSearch:
                        np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n + 1, np.int64))
         self._offsets, self._extra = np.empty(n + 1, np.int64), np.empty(n, np.int64)
         self._next_slots = np.empty(n, np.int64)
-        self._none_i, self._none_u = np.empty(0, np.int32), np.empty(0, np.uint8)
+        self._none = np.empty(0, np.int32)
+        self._gather = gather_pass(d, self._period > 0)
 
 
 def find_neighbours(position: np.ndarray, h: np.ndarray, support: float,
@@ -192,7 +207,7 @@ def _sort(x, h, lo, size, ncell, period, cell, order, start, xs, hs):
 
 
 @numba.njit(cache=True)
-def _finish(counts, n_flag, rows, flags, slots, exact, next_slots, extra, offsets):
+def _finish(counts, n_flag, rows, slots, exact, next_slots, extra, offsets):
     """Slots for the next call; if the rows need compacting or transposing, the final
     offsets (and extra[j], the flagged pairs to append to row j) and the pair count,
     else -1."""
@@ -202,7 +217,7 @@ def _finish(counts, n_flag, rows, flags, slots, exact, next_slots, extra, offset
         any_flag = any_flag or n_flag[i] > 0
     if exact and not any_flag:
         return -1
-    _count_flagged(slots, counts, rows, flags, n_flag, extra)
+    _count_flagged(slots, counts, rows, n_flag, extra)
     return _prefix_sum2(counts, extra, offsets)
 
 
@@ -265,11 +280,12 @@ def _bin(x, lo, size, ncell, period, cell):
             cs = 0
             k = s - (3 - d)
             if k >= 0:
-                u = _unit(x[i, k], lo[s], size[s], period[s])
-                if period[s] > 0:
-                    cs = int(np.floor(u)) % ncell[s]
-                else:
-                    cs = min(max(int(np.floor(u)), 0), ncell[s] - 1)
+                # u >= 0 (or NaN): truncation is the floor; a periodic image may round up to
+                # ncell (cell 0); clamped like the open axes
+                cs = int(_unit(x[i, k], lo[s], size[s], period[s]))
+                if period[s] > 0 and cs >= ncell[s]:
+                    cs -= ncell[s]
+                cs = min(max(cs, 0), ncell[s] - 1)
             c = c * ncell[s] + cs
         cell[i] = c
 
@@ -303,16 +319,18 @@ def _sorted_copy(x, h, order, xs, hs):
 
 @numba.njit(cache=True, inline="always")
 def _unit(v, lo, size, period):
-    """Coordinate in cell units (periodic: of the image in [0, period))."""
+    """Coordinate in cell units (periodic: of the image in [0, period), which v is already
+    unless it left the box since the last wrap: the float modulo is a library call)."""
     if period > 0:
-        return (v % period) / size
+        return (v if 0.0 <= v < period else v % period) / size
     return (v - lo) / size
 
 
 @numba.njit(cache=True, inline="always")
-def _cell_range(u, reach, size, nc, period):
-    """Unwrapped cell coordinates [a, b] overlapping [u - reach, u + reach] (u in cell units)."""
-    r = reach * (1.0 + _PAD) / size + _PAD
+def _cell_range(u, reach, inv, nc, period):
+    """Unwrapped cell coordinates [a, b] overlapping [u - reach, u + reach] (u in cell units,
+    ``inv`` the inverse cell size)."""
+    r = reach * (1.0 + _PAD) * inv + _PAD
     a = int(np.floor(u - r))
     b = int(np.floor(u + r))
     if period > 0:
@@ -334,11 +352,7 @@ def _gap(u, a, size, nc, period):
 
 @numba.njit(cache=True, inline="always")
 def _slab_gap(u, a):
-    if u < a:
-        return a - u
-    if u >= a + 1:
-        return u - a - 1
-    return 0.0
+    return max(a - u, u - a - 1.0, 0.0)
 
 
 @numba.njit(cache=True, inline="always")
@@ -350,102 +364,173 @@ def _image(dx, period, inverse):
     return dx
 
 
-@numba.njit(cache=True, parallel=True)
-def _gather(x, h, xs, hs, support, lo, size, ncell, period, order, start, counts, n_flag, slots,
-            rows, flags, fill):
-    """Pass ``fill = 0`` counts each row (and its flagged pairs) into counts and n_flag.
-    Pass 1 writes row i into ``rows[slots[i]:slots[i + 1]]`` with ``flags[e] = 1`` where
-    the pair lies beyond support * h_j (j does not find i: the transpose adds i to row j),
-    counts it, and returns False if some row did not fit its slot.
+@numba.njit(cache=True, inline="always")
+def _scan(i, runs, n_runs, xs, hs, order, y0, y1, y2, h_i, support, pp, qq, rows, pos, end, fill, found, flagged,
+          d, px, py, pz):
+    """Test the candidates of runs[0:n_runs] (ranges of the sorted copy) against i: (20) is
+    one test against support * (h_i + min(h_i, h_j)) / 2, which is within support * h_i and
+    within the pair's reach. A pair beyond support * h_j (j does not find i: the transpose
+    adds i to row j) is written as ~j. The row is written from rows[pos] on while it fits
+    before ``end`` when ``fill``. ``pp``, ``qq``: period and its inverse per real axis;
+    ``d`` and whether each real axis is periodic (px, py, pz) are compile-time constants."""
+    half = 0.5 * support
+    for k in range(n_runs):
+        # unsigned: the array accesses need no negative-index wraparound
+        for t in range(np.uint64(runs[2 * k]), np.uint64(runs[2 * k + 1])):
+            dx = xs[t, 0] - y0
+            if px:
+                dx = _image(dx, pp[0], qq[0])
+            r2 = dx * dx
+            if d > 1:
+                dx = xs[t, 1] - y1
+                if py:
+                    dx = _image(dx, pp[1], qq[1])
+                r2 += dx * dx
+            if d > 2:
+                dx = xs[t, 2] - y2
+                if pz:
+                    dx = _image(dx, pp[2], qq[2])
+                r2 += dx * dx
+            h_j = hs[t]
+            lim = half * (h_i + min(h_i, h_j))
+            if not r2 < lim * lim:  # (a NaN is no neighbour, as in brute force)
+                continue
+            j = order[t]
+            if j == i:
+                continue
+            r_j = support * h_j
+            far = r2 >= r_j * r_j
+            if fill and found < end - pos:
+                rows[pos + found] = ~j if far else j
+            found += 1
+            flagged += far
+    return found, flagged
+
+
+@numba.njit(cache=True, inline="always")
+def _row(i, x, h, xs, hs, support, lo, size, inv, ncell, period, pp, qq, order, start, runs, rows, pos, end,
+         fill, d, p0, p1, p2):
+    """Particle i's own gathers and how many are flagged (see :func:`_scan`).
 
     Rows of cells (slots 0, 1) are visited only where they reach the sphere of radius
-    support * h_i; in each, the run of cells along the last slot is cut to the chord."""
-    n, d = x.shape
+    support * h_i; in each, the run of cells along the last slot is cut to the chord. The
+    runs are listed first (a batch at a time), then scanned: their bounds do not wait for
+    the candidate loops. ``d`` and whether each slot is periodic (p0, p1, p2) are
+    compile-time constants."""
     off = 3 - d
     n0, n1, n2 = ncell[0], ncell[1], ncell[2]
-    p0, p1, p2 = period[off], period[min(off + 1, 2)], period[2]
-    q0 = 1.0 / p0 if p0 > 0 else 0.0
-    q1 = 1.0 / p1 if p1 > 0 else 0.0
-    q2 = 1.0 / p2 if p2 > 0 else 0.0
-    overflow = 0
-    for i in numba.prange(n):
-        r_i = support * h[i]
-        r2_i = r_i * r_i
-        reach2 = (r_i * (1.0 + _PAD)) ** 2
-        h_i = h[i]
-        x0 = x[i, 0]
-        x1 = x[i, 1] if d > 1 else 0.0
-        x2 = x[i, 2] if d > 2 else 0.0
-        u0 = u1 = 0.0
-        a0, b0, a1, b1 = 0, 0, 0, 0
+    h_i = h[i]
+    r_i = support * h_i
+    reach2 = (r_i * (1.0 + _PAD)) ** 2
+    y0 = x[i, 0]
+    y1 = x[i, 1] if d > 1 else 0.0
+    y2 = x[i, 2] if d > 2 else 0.0
+    u0 = u1 = 0.0
+    a0, b0, a1, b1 = 0, 0, 0, 0
+    if off == 0:
+        u0 = _unit(x[i, 0], lo[0], size[0], period[0])
+        a0, b0 = _cell_range(u0, r_i, inv[0], n0, period[0])
+    if off <= 1:
+        u1 = _unit(x[i, 1 - off], lo[1], size[1], period[1])
+        a1, b1 = _cell_range(u1, r_i, inv[1], n1, period[1])
+    u2 = _unit(x[i, 2 - off], lo[2], size[2], period[2])
+    found = 0
+    flagged = 0
+    if not np.isfinite(u0 + u1 + u2 + r_i):  # no cell range: no neighbours (brute force: none)
+        return found, flagged
+    n_runs = 0
+    batch = runs.shape[0] // 2 - 2
+    c0, c1 = a0, a1
+    while c0 <= b0:
+        rest = reach2
         if off == 0:
-            u0 = _unit(x[i, 0], lo[0], size[0], period[0])
-            a0, b0 = _cell_range(u0, r_i, size[0], n0, period[0])
+            g = _gap(u0, c0, size[0], n0, period[0])
+            rest -= g * g
         if off <= 1:
-            u1 = _unit(x[i, 1 - off], lo[1], size[1], period[1])
-            a1, b1 = _cell_range(u1, r_i, size[1], n1, period[1])
-        u2 = _unit(x[i, 2 - off], lo[2], size[2], period[2])
-        found = 0
-        flagged = 0
-        pos, end = slots[i], slots[i + 1]
-        for c0 in range(a0, b0 + 1):
-            rest0 = reach2
-            if off == 0:
-                g = _gap(u0, c0, size[0], n0, period[0])
-                rest0 -= g * g
-                if rest0 < 0.0:
-                    continue
-            for c1 in range(a1, b1 + 1):
-                rest = rest0
-                if off <= 1:
-                    g = _gap(u1, c1, size[1], n1, period[1])
-                    rest -= g * g
-                    if rest < 0.0:
-                        continue
-                a2, b2 = _cell_range(u2, np.sqrt(rest), size[2], n2, period[2])
-                base = ((c0 % n0) * n1 + c1 % n1) * n2
-                # the run of cells along the last slot: one or two contiguous runs of `order`
-                sa0, sb0, sa1, sb1 = a2, b2, 0, -1
-                if a2 < 0:
-                    sa0, sb0, sa1, sb1 = a2 + n2, n2 - 1, 0, b2
-                elif b2 >= n2:
-                    sa0, sb0, sa1, sb1 = a2, n2 - 1, 0, b2 - n2
-                for seg in range(2):
-                    sa, sb = (sa0, sb0) if seg == 0 else (sa1, sb1)
-                    if sb < sa:
-                        continue
-                    for t in range(start[base + sa], start[base + sb + 1]):
-                        dx = _image(xs[t, 0] - x0, p0, q0)
-                        r2 = dx * dx
-                        if d > 1:
-                            dx = _image(xs[t, 1] - x1, p1, q1)
-                            r2 += dx * dx
-                        if d > 2:
-                            dx = _image(xs[t, 2] - x2, p2, q2)
-                            r2 += dx * dx
-                        if r2 >= r2_i:
-                            continue
-                        h_j = hs[t]
-                        reach = 0.5 * support * (h_i + h_j)
-                        if r2 >= reach * reach:
-                            continue
-                        j = order[t]
-                        if j == i:
-                            continue
-                        r_j = support * h_j
-                        far = r2 >= r_j * r_j
-                        if fill and pos < end:
-                            rows[pos] = j
-                            flags[pos] = 1 if far else 0
-                            pos += 1
-                        found += 1
-                        if far:
-                            flagged += 1
-        if fill and found > end - slots[i]:
-            overflow += 1
-        counts[i] = found
-        n_flag[i] = flagged
+            g = _gap(u1, c1, size[1], n1, period[1])
+            rest -= g * g
+        if rest >= 0.0:
+            a2, b2 = _cell_range(u2, np.sqrt(rest), inv[2], n2, period[2])
+            w0 = _wrap(c0, n0) if p0 else c0
+            w1 = _wrap(c1, n1) if p1 else c1
+            base = (w0 * n1 + w1) * n2
+            # the run of cells along the last slot: one or two contiguous runs of `order`
+            if p2 and a2 < 0:
+                runs[2 * n_runs] = start[base + a2 + n2]
+                runs[2 * n_runs + 1] = start[base + n2]
+                n_runs += 1
+                a2 = 0
+            elif p2 and b2 >= n2:
+                runs[2 * n_runs] = start[base + a2]
+                runs[2 * n_runs + 1] = start[base + n2]
+                n_runs += 1
+                a2, b2 = 0, b2 - n2
+            runs[2 * n_runs] = start[base + a2]
+            runs[2 * n_runs + 1] = start[base + b2 + 1]
+            n_runs += 1
+        c1 += 1
+        if c1 > b1:
+            c1 = a1
+            c0 += 1
+        if n_runs >= batch or c0 > b0:
+            found, flagged = _scan(i, runs, n_runs, xs, hs, order, y0, y1, y2, h_i, support, pp, qq, rows, pos,
+                                   end, fill, found, flagged, d, (p0, p1, p2)[off], (p1, p2, False)[off],
+                                   p2 and off == 0)
+            n_runs = 0
+    return found, flagged
+
+
+#: the compile-time constants of :func:`_gather_pass`, bound per search by :func:`gather_pass`
+DIMENSION, PERIODIC_0, PERIODIC_1, PERIODIC_2 = 3, False, False, False
+
+
+def _gather_pass(x, h, xs, hs, support, lo, size, ncell, period, order, start, counts, n_flag, slots, rows, fill):
+    """Pass ``fill = 0`` counts each row (and its flagged pairs) into counts and n_flag;
+    pass 1 also writes row i into ``rows[slots[i]:slots[i + 1]]`` and returns False if
+    some row did not fit its slot. Each block of particles has a scratch list of runs."""
+    n, d = x.shape
+    inv = 1.0 / size
+    pp = period[3 - d:].copy()  # per real axis
+    qq = np.zeros(d)
+    for k in range(d):
+        if pp[k] > 0:
+            qq[k] = 1.0 / pp[k]
+    n_blocks = (n + _BLOCK - 1) // _BLOCK
+    overflow = 0
+    for b in numba.prange(n_blocks):
+        runs = np.empty(2 * _RUNS, np.int64)
+        for i in range(b * _BLOCK, min(n, (b + 1) * _BLOCK)):
+            pos, end = (slots[i], slots[i + 1]) if fill else (0, 0)
+            found, flagged = _row(i, x, h, xs, hs, support, lo, size, inv, ncell, period, pp, qq, order, start,
+                                  runs, rows, pos, end, fill, DIMENSION, PERIODIC_0, PERIODIC_1, PERIODIC_2)
+            if fill and found > end - pos:
+                overflow += 1
+            counts[i] = found
+            n_flag[i] = flagged
     return overflow == 0
+
+
+def gather_pass(d: int, periodic) -> object:
+    """:func:`_gather_pass` compiled for dimension ``d`` and the periodic slots (three
+    bools; the real axes are the last d): as constants, they leave the candidate loop no
+    branch on either and its values in registers. A generated module (framework.codegen),
+    so that numba's disk cache reloads it."""
+    flags = tuple(bool(p) for p in periodic)
+    tag = "".join("p" if p else "o" for p in flags[3 - d:])
+    module = codegen.bind(f"neighbours-gather-{d}d-{tag}", (_gather_pass,),
+                          {"DIMENSION": int(d), "PERIODIC_0": flags[0], "PERIODIC_1": flags[1],
+                           "PERIODIC_2": flags[2]})
+    return module._gather_pass
+
+
+@numba.njit(cache=True, inline="always")
+def _wrap(c, nc):
+    """c modulo nc for c in [-nc, 2 nc) (a cell range never spans more than one period)."""
+    if c < 0:
+        return c + nc
+    if c >= nc:
+        return c - nc
+    return c
 
 
 @numba.njit(cache=True)
@@ -465,15 +550,15 @@ def _prefix_sum2(a, b, offsets):
 
 
 @numba.njit(cache=True)
-def _count_flagged(slots, counts, rows, flags, n_flag, extra):
-    """extra[j] = number of flagged pairs (i -> j): rows j that need i appended."""
+def _count_flagged(slots, counts, rows, n_flag, extra):
+    """extra[j] = number of flagged pairs (i -> ~j): rows j that need i appended."""
     extra[:] = 0
     for i in range(counts.shape[0]):
         if n_flag[i] == 0:
             continue
         for e in range(slots[i], slots[i] + counts[i]):
-            if flags[e]:
-                extra[rows[e]] += 1
+            if rows[e] < 0:
+                extra[~rows[e]] += 1
 
 
 @numba.njit(cache=True, parallel=True)
@@ -481,11 +566,12 @@ def _copy_rows(slots, counts, rows, offsets, pairs):
     for i in numba.prange(counts.shape[0]):
         base = offsets[i] - slots[i]
         for e in range(slots[i], slots[i] + counts[i]):
-            pairs[base + e] = rows[e]
+            r = rows[e]
+            pairs[base + e] = r ^ (r >> 31)  # ~j -> j
 
 
 @numba.njit(cache=True)
-def _merge(slots, counts, rows, flags, n_flag, offsets, pairs, extra):
+def _merge(slots, counts, rows, n_flag, offsets, pairs, extra):
     """Rows = own gathers, then the flagged pairs of the other side in increasing i."""
     _copy_rows(slots, counts, rows, offsets, pairs)
     n = counts.shape[0]
@@ -495,7 +581,7 @@ def _merge(slots, counts, rows, flags, n_flag, offsets, pairs, extra):
         if n_flag[i] == 0:
             continue
         for e in range(slots[i], slots[i] + counts[i]):
-            if flags[e]:
-                j = rows[e]
+            if rows[e] < 0:
+                j = ~rows[e]
                 pairs[extra[j]] = i
                 extra[j] += 1

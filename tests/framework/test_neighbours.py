@@ -146,3 +146,19 @@ def test_order_sorts_particles_by_cell():
     assert search.n_cells > 1 and np.all(np.diff(search.cells[order]) >= 0)
     # row-major cells: the first axis never decreases by more than a cell width along the order
     assert np.all(np.diff(x[order, 0]) > -2 * 2.0 * 0.02)
+
+
+@pytest.mark.parametrize("d, box", [(1, [0.0]), (2, [0.0, 1.0]), (2, [1.0, 1.0]), (3, [1.0, 0.0, 1.0])])
+def test_nan_position_has_no_neighbours_and_is_no_neighbour(d, box):
+    """As in brute force (a NaN separation is not below the reach); the search must not
+    read outside its cells for it."""
+    rng = np.random.default_rng(6)
+    x = rng.uniform(0, 1, (200, d))
+    x[7, 0] = x[9, -1] = np.nan
+    h = np.full(200, 0.05)
+    box = np.array(box)
+    nb = find_neighbours(x, h, 2.0, box)
+    with np.errstate(invalid="ignore"):
+        expected = brute_force(x, h, 2.0, box)
+    assert len(nb.of(7)) == len(nb.of(9)) == 0
+    assert all(set(nb.of(i)) == expected[i] for i in range(len(x)))
