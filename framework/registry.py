@@ -33,6 +33,7 @@ BUILTIN_PLUGINS = {
     "method.av-sph": "plugins.methods.av_sph",
     "method.gsph-method1": "plugins.methods.gsph.method1",
     "method.gsph-method2": "plugins.methods.gsph.method2",
+    "method.gsph-pairwise": "plugins.methods.gsph.pairwise",
     "integrator.euler": "plugins.integrators.euler",
     "integrator.predictor-corrector": "plugins.integrators.predictor_corrector",
     "problem.sod": "problems.sod",

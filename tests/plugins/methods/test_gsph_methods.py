@@ -1,4 +1,4 @@
-"""GSPH Methods 1 and 2 (issue 4): Sod plateaus and the paper's claim against AV-SPH,
+"""GSPH Methods 1 and 2 (issue 4) and the pairwise method: Sod plateaus and the paper's claim against AV-SPH,
 bitwise axes equivalence in 1D, null tests on uniform states, Galilean invariance,
 mirror symmetry, the multi-D shock tube, the eigen axes and the missing-side rule."""
 
@@ -16,6 +16,7 @@ M1 = {"name": "gsph-method1"}
 M2 = {"name": "gsph-method2"}
 M2_EIGEN = {"name": "gsph-method2", "axes": "eigen"}
 AV = {"name": "av-sph"}
+PW = {"name": "gsph-pairwise"}
 
 
 def run(problem, method, riemann=None, integrator="euler", **run_section):
@@ -108,7 +109,7 @@ def test_1d_method1_and_method2_agree_within_their_errors(standard_runs):
 # -- null tests: uniform states in periodic boxes ---------------------------------------------
 
 @pytest.mark.parametrize("dimension", [1, 2, 3])
-@pytest.mark.parametrize("method", [AV, M1, M2, M2_EIGEN], ids=["av-sph", "m1", "m2", "m2-eigen"])
+@pytest.mark.parametrize("method", [AV, M1, M2, M2_EIGEN, PW], ids=["av-sph", "m1", "m2", "m2-eigen", "pairwise"])
 def test_uniform_state_does_not_evolve(method, dimension):
     n = {1: 24, 2: 10, 3: 6}[dimension]
     dt = 1e-3
@@ -128,7 +129,7 @@ def test_uniform_state_does_not_evolve(method, dimension):
 
 # -- invariances --------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("method", [M1, M2], ids=["m1", "m2"])
+@pytest.mark.parametrize("method", [M1, M2, PW], ids=["m1", "m2", "pairwise"])
 def test_galilean_invariance(method):
     u0 = 0.7
     base = {**STANDARD, "n_particles": 240}
@@ -143,7 +144,7 @@ def test_galilean_invariance(method):
         assert moving.attrs[f"L1_{field}"] < 1.1 * rest.attrs[f"L1_{field}"], field
 
 
-@pytest.mark.parametrize("method", [M1, M2], ids=["m1", "m2"])
+@pytest.mark.parametrize("method", [M1, M2, PW], ids=["m1", "m2", "pairwise"])
 def test_mirror_symmetry(method):
     """Paper states swapped and x -> -x: the lattice is the exact mirror image (dyadic spacings)."""
     base = {**PAPER, "n_particles": 200}
@@ -171,7 +172,7 @@ def y_averaged(ds, rows):
     return x, out
 
 
-@pytest.mark.parametrize("method", [M1, M2, M2_EIGEN], ids=["m1", "m2", "m2-eigen"])
+@pytest.mark.parametrize("method", [M1, M2, M2_EIGEN, PW], ids=["m1", "m2", "m2-eigen", "pairwise"])
 def test_sod_2d_matches_1d(method):
     from framework.metrics import error_norms
 
