@@ -5,7 +5,8 @@ Dataset, prints the acceptance numbers of issue 7 (``problems.black_hole.summary
 with wall time, particle count and steps, and draws the figures into ``docs/``::
 
     python -m bench.black_hole_paper [--methods gsph-method2,av-sph] [--n-azimuth 256]
-                                     [--t-end 3000] [--out out/black_hole] [--figures docs]
+                                     [--t-end 3000] [--kernel wendland-c2 --eta 2.0]
+                                     [--out out/black_hole] [--figures docs]
 
 Each method runs in its own process (``--workers``, default 1: the machine is shared),
 single-threaded numba unless ``--threads`` says otherwise, and writes its netCDF file
@@ -29,6 +30,7 @@ METHODS = {
     "gsph-method2": {"name": "gsph-method2", "axes": "cartesian"},
     "gsph-method2-eigen": {"name": "gsph-method2", "axes": "eigen"},
     "gsph-method1": {"name": "gsph-method1"},
+    "gsph-pairwise": {"name": "gsph-pairwise"},
     "av-sph": {"name": "av-sph"},
     "av-sph-monaghan": {"name": "av-sph", "energy": "monaghan"},
 }
@@ -45,6 +47,10 @@ def config(label: str, args) -> dict:
            "integrator": {"name": args.integrator}, "run": {"snapshots": args.snapshots, "cfl": args.cfl}}
     if args.floor:
         cfg["run"]["on_instability"] = "floor"
+    if args.kernel:
+        cfg["kernel"] = {"name": args.kernel}
+    if args.eta:
+        cfg["method"]["eta"] = args.eta
     return cfg
 
 
@@ -117,6 +123,8 @@ def main(argv=None) -> int:
     parser.add_argument("--cfl", type=float, default=0.3)
     parser.add_argument("--snapshots", type=int, default=61)
     parser.add_argument("--floor", action="store_true", help="run.on_instability = 'floor'")
+    parser.add_argument("--kernel", default=None, help="kernel name (default: cubic-spline)")
+    parser.add_argument("--eta", type=float, default=None, help="method.eta, h = eta (m/rho)^(1/2)")
     parser.add_argument("--out", default="out/black_hole", help="folder for the netCDF runs")
     parser.add_argument("--figures", default="docs", help="folder for the PNG figures ('' for none)")
     parser.add_argument("--workers", type=int, default=1)

@@ -221,7 +221,10 @@ class Simulation:
         return dt_limit
 
     def _stage(self) -> None:
+        """An integrator's intermediate right-hand side; its state is guarded like a step's
+        (an unphysical state must not reach the Riemann solvers)."""
         self.method.refresh(self.state)
+        self._guard(stage=True)
         self.rates()
 
     # -- time loop -----------------------------------------------------------------
@@ -317,8 +320,9 @@ class Simulation:
                 self.writer.write(ds, None)
         return ds
 
-    def _guard(self) -> int:
-        """Stop on unphysical states, or (policy ``floor``) floor them; returns the count floored."""
+    def _guard(self, stage: bool = False) -> int:
+        """Stop on unphysical states, or (policy ``floor``) floor them; returns the count floored.
+        ``stage``: the state of an integrator's intermediate stage of the next step."""
         cfg, f = self.config.run, self.state.fields
         n_floored = 0
         if cfg.on_instability == "floor":
@@ -330,17 +334,19 @@ class Simulation:
                 _apply_floors(f["density"], f["pressure"], f["internal_energy"], f["total_energy"],
                               f["velocity"], self.problem.gamma, cfg.density_floor, cfg.pressure_floor,
                               self.state.fixed)
+        step, where = (self.step + 1, "in an intermediate stage of the integrator") if stage else (self.step, "")
         i, code = _first_bad(f["density"], f["pressure"], f["velocity"])
         if i >= 0:
             name = _GUARDED[code]
             value = f[name][i] if name != "velocity" else f[name][i][~np.isfinite(f[name][i])][0]
-            raise NumericalInstabilityError(self.step, self.t, int(self.state.ids[i]), name, float(value))
+            raise NumericalInstabilityError(step, self.t, int(self.state.ids[i]), name, float(value), where)
         if self._bounds is not None:
             x = f["position"]
             i = _first_outside(x, self._bounds[0], self._bounds[1])
             if i >= 0:
-                raise NumericalInstabilityError(self.step, self.t, int(self.state.ids[i]), "position",
-                                                float(x[i, np.argmax(np.abs(x[i]))]), "escaped the domain")
+                raise NumericalInstabilityError(step, self.t, int(self.state.ids[i]), "position",
+                                                float(x[i, np.argmax(np.abs(x[i]))]),
+                                                "escaped the domain" + (", " + where if stage else ""))
         return n_floored
 
     def _shortest_crossing(self) -> tuple[int, str]:

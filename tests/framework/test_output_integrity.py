@@ -105,6 +105,22 @@ def test_instability_is_named_and_keeps_snapshots(tmp_path):
     assert ds.attrs["status"] == "failed"
 
 
+def test_unphysical_intermediate_stage_is_named(tmp_path):
+    """The predictor stage of a run that goes bad at once (gsph-pairwise with continuity
+    density on a 1e6 density contrast) stops with a named instability there, before the
+    state reaches a Riemann solver (which raised inside a parallel loop, a SystemError)."""
+    cfg = {"problem": {"name": "sod", "preset": "low-density-region", "n_particles": 100},
+           "method": {"name": "gsph-pairwise", "density": "continuity"},
+           "integrator": {"name": "predictor-corrector"}, "run": {"snapshots": 2}}
+    out = tmp_path / "stage.nc"
+    ds = Simulation(cfg, writer=SnapshotWriter(out)).run(progress=False)
+    msg = ds.attrs["message"]
+    assert ds.attrs["status"] == "failed"
+    assert msg.startswith("numerical instability at step 1, t = 0: particle ") and "pressure = -" in msg, msg
+    assert msg.endswith("(in an intermediate stage of the integrator)"), msg
+    assert load(out).attrs["status"] == "failed"
+
+
 def test_existing_file_kept_until_first_snapshot(tmp_path):
     cfg = write_config(tmp_path, snapshots=1)  # only at t_end
     out = tmp_path / "keep.nc"

@@ -159,8 +159,9 @@ def test_variant_completes_or_stops_with_a_named_instability(method, solver, pro
     assert match is not None, f"not a named NumericalInstabilityError: {message!r}"
     step, t, particle = int(match["step"]), float(match["time"]), int(match["particle"])
     field, value = match["field"], float(match["value"])
-    assert step == ds.attrs["steps"] and step >= 1, message
-    assert t == pytest.approx(ds.attrs["final_time"], rel=1e-5) and 0 < t < t_end
+    stage = "intermediate stage" in (match["reason"] or "")  # caught inside the next step, at its start time
+    assert step == ds.attrs["steps"] + stage and step >= 1, message
+    assert t == pytest.approx(ds.attrs["final_time"], rel=1e-5) and (0 <= t if stage else 0 < t) and t < t_end
     assert 0 <= particle < ds.sizes["particle"], message
     assert not bool(ds["boundary"].values[particle]), "a boundary particle cannot go bad"
     if field == "dt":

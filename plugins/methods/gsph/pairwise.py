@@ -235,6 +235,9 @@ class GSPHPairwise(GSPHMethod):
                    "order (after Inutsuka 2002; conserves angular momentum)")
     Params = PairwiseParams
     loops = (pairwise_gradients, pairwise_rates)
+    #: second order in time for a second-order method; on Sod it matches Euler's error at
+    #: equal cost (cfl 0.6 against 0.3), and gravity sources need it (docs/theory.md)
+    default_integrator = "predictor-corrector"
 
     def derivatives(self, state):
         f, nb, prm = state.fields, self.neighbours, self.params
