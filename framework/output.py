@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+import time
 from importlib import metadata
 from pathlib import Path
 
@@ -14,6 +15,12 @@ import xarray as xr
 from framework.particles import FIELDS
 
 AXES = ("x", "y", "z")
+#: HDF5 (>= 1.10, read at every open) locks files: a reader of a running run's file
+#: (xarray, ncview) holds a shared lock and the next append failed, which stopped the
+#: run. Appends here do not lock, unless the user set the variable; a locked file is
+#: then retried for APPEND_WAIT seconds.
+os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
+APPEND_WAIT = 30.0
 #: output variable -> ParticleSet field (the diagnostic ``total_energy`` is the sum m U)
 SNAPSHOT_FIELDS = {"position": "position", "velocity": "velocity", "density": "density",
                    "pressure": "pressure", "internal_energy": "internal_energy",
@@ -176,10 +183,23 @@ class SnapshotWriter:
             self._append(delta)
             self.n_time, self.n_step, self.n_particle = totals
 
-    def _append(self, delta: xr.Dataset) -> None:
+    def _open(self):
+        """The file opened for appending, retried while another process holds a lock on it."""
         import netCDF4  # noqa: PLC0415
 
-        with netCDF4.Dataset(self.path, "a") as nc:
+        deadline = time.monotonic() + APPEND_WAIT
+        while True:
+            try:
+                return netCDF4.Dataset(self.path, "a")
+            except OSError as exc:
+                if time.monotonic() > deadline:
+                    raise OSError(f"cannot append to {self.path} for {APPEND_WAIT:g} s ({exc}); another "
+                                  "process holds it open with HDF5 file locking (HDF5_USE_FILE_LOCKING); "
+                                  "the snapshots written so far are intact") from exc
+                time.sleep(0.1)
+
+    def _append(self, delta: xr.Dataset) -> None:
+        with self._open() as nc:
             t0, s0, p0 = self.n_time, self.n_step, self.n_particle
             for name, var in delta.variables.items():
                 dims = var.dims
@@ -205,8 +225,6 @@ class SnapshotWriter:
             nc.sync()
 
     def finish(self, attrs: dict) -> None:
-        import netCDF4  # noqa: PLC0415
-
-        with netCDF4.Dataset(self.path, "a") as nc:
+        with self._open() as nc:
             nc.setncatts(_netcdf_attrs(attrs))
 

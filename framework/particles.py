@@ -71,14 +71,6 @@ class ParticleSet:
             elif name not in self.rates or self.rates[name].shape != self.fields[name].shape:
                 self.rates[name] = np.zeros_like(self.fields[name])
 
-    def copy(self) -> "ParticleSet":
-        new = object.__new__(ParticleSet)
-        new.dimension = self.dimension
-        new.fields = {k: v.copy() for k, v in self.fields.items()}
-        new.ids, new.fixed, new.next_id = self.ids.copy(), self.fixed.copy(), self.next_id
-        new.rates = {}
-        return new
-
     def permute(self, order: np.ndarray) -> None:
         """Store the particles in the order ``order`` (a permutation): every field, rate,
         id and flag moves with its particle, so outputs (sorted by id) are unchanged."""

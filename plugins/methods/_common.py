@@ -104,6 +104,19 @@ def _root(ratio, dimension):
     return ratio ** (1.0 / dimension)
 
 
+@numba.njit(cache=True, inline="always")
+def store_rates(i, a0, a1, a2, du, drho_i, acc, dU, drho):
+    """Write particle i's rates (the acceleration's unused components are ignored)."""
+    d = acc.shape[1]
+    acc[i, 0] = a0
+    if d > 1:
+        acc[i, 1] = a1
+    if d > 2:
+        acc[i, 2] = a2
+    dU[i] = du
+    drho[i] = drho_i
+
+
 @numba.njit(cache=True)
 def min_or_nan(values):
     """min(values), NaN if any is NaN (as numpy's min): the rate loops' time-step limit."""

@@ -23,7 +23,7 @@ from pydantic import Field
 
 from framework.codegen import DW
 from framework.hookspecs import hookimpl
-from plugins.methods._common import SPHMethod, SPHParams, min_or_nan, separation
+from plugins.methods._common import SPHMethod, SPHParams, min_or_nan, separation, store_rates
 
 
 def av_sph_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box,
@@ -78,13 +78,7 @@ def av_sph_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box,
             for k in range(d):
                 v2 += v[i, k] * v[i, k]
             dt_i[i] = h[i] / (math.sqrt(c[i] * c[i] + v2) + 1.2 * (alpha * c[i] + beta * mu_max))
-        acc[i, 0] = a0
-        if d > 1:
-            acc[i, 1] = a1
-        if d > 2:
-            acc[i, 2] = a2
-        dU[i] = du
-        drho[i] = rho[i] * dr
+        store_rates(i, a0, a1, a2, du, rho[i] * dr, acc, dU, drho)
     return min_or_nan(dt_i)
 
 

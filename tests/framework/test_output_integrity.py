@@ -174,6 +174,35 @@ def _run_with_threads(cfg, out, threads):
     return load(out)
 
 
+READER = """
+import sys, time, netCDF4
+with netCDF4.Dataset(sys.argv[1]) as nc:  # a shared HDF5 lock, held while the run appends
+    print(len(nc.variables["time"]), flush=True)
+    time.sleep(float(sys.argv[2]))
+"""
+
+
+def test_a_reader_holding_the_file_open_does_not_stop_the_run(tmp_path):
+    """Looking at a running run's file (xarray, ncview: HDF5 file locking on) made the next
+    append fail with an HDF error and the run die; appends now take no lock."""
+    cfg = write_config(tmp_path, n=400, snapshots=60, extra="dt = 2e-5\n")  # 10000 steps, 60 appends
+    out = tmp_path / "read-while-running.nc"
+    env = {k: v for k, v in os.environ.items() if k != "HDF5_USE_FILE_LOCKING"}
+    proc = subprocess.Popen([sys.executable, "-m", "framework.cli", "run", str(cfg), "-o", str(out)],
+                            cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 240
+    while not out.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    reader = subprocess.run([sys.executable, "-c", READER, str(out), "3"], env={**env, "HDF5_USE_FILE_LOCKING": "TRUE"},
+                            capture_output=True, text=True, timeout=60)
+    assert reader.returncode == 0, reader.stderr
+    _, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0 and "Traceback" not in err, err
+    ds = load(out)
+    assert ds.attrs["status"] == "completed" and ds.sizes["time"] == 60
+    assert int(reader.stdout) < 60  # the reader did look while the run was writing
+
+
 def test_bitwise_identical_with_one_and_two_threads_and_repeats(tmp_path):
     cfg = write_config(tmp_path, n=300)
     one = _run_with_threads(cfg, tmp_path / "one.nc", 1)

@@ -42,8 +42,8 @@ from pydantic import Field
 
 from framework.codegen import DW, STAR
 from framework.hookspecs import hookimpl
-from plugins.methods._common import min_or_nan, separation
-from plugins.methods.gsph.base import GSPHMethod, GSPHParams
+from plugins.methods._common import min_or_nan, separation, store_rates
+from plugins.methods.gsph.base import GSPHMethod, GSPHParams, axis_component
 
 #: gradient fields: rho, p, then the velocity components
 RHO, P, V = 0, 1, 2
@@ -134,24 +134,13 @@ def limited(up, delta, van_leer):
 
 
 @numba.njit(cache=True, inline="always")
-def projected_gradient(grad, i, f, s0, s1, s2, d):
-    """grad[i, f] . s (s padded to 3 components)."""
-    out = grad[i, f, 0] * s0
-    if d > 1:
-        out += grad[i, f, 1] * s1
-    if d > 2:
-        out += grad[i, f, 2] * s2
-    return out
-
-
-@numba.njit(cache=True, inline="always")
 def velocity_gradient_along(grad, i, s0, s1, s2, e0, e1, e2, d):
     """e . (grad v)_i . s: the change of v . e from r_i to r_i + s."""
-    out = e0 * projected_gradient(grad, i, V, s0, s1, s2, d)
+    out = e0 * axis_component(grad, i, V, s0, s1, s2)
     if d > 1:
-        out += e1 * projected_gradient(grad, i, V + 1, s0, s1, s2, d)
+        out += e1 * axis_component(grad, i, V + 1, s0, s1, s2)
     if d > 2:
-        out += e2 * projected_gradient(grad, i, V + 2, s0, s1, s2, d)
+        out += e2 * axis_component(grad, i, V + 2, s0, s1, s2)
     return out
 
 
@@ -193,11 +182,11 @@ def pairwise_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box, gamma, g
                     u_i += v[i, 2] * e2
                     u_k += v[k, 2] * e2
                 v_sig = max(v_sig, c[i] + c[k] - 3.0 * min(0.0, u_k - u_i))
-                rho_l, rho_r = midpoint_states(rho[i], rho[k], 2.0 * projected_gradient(grad, i, RHO, s0, s1, s2, d),
-                                               2.0 * projected_gradient(grad, k, RHO, s0, s1, s2, d),
+                rho_l, rho_r = midpoint_states(rho[i], rho[k], 2.0 * axis_component(grad, i, RHO, s0, s1, s2),
+                                               2.0 * axis_component(grad, k, RHO, s0, s1, s2),
                                                second_order, van_leer)
-                p_l, p_r = midpoint_states(p[i], p[k], 2.0 * projected_gradient(grad, i, P, s0, s1, s2, d),
-                                           2.0 * projected_gradient(grad, k, P, s0, s1, s2, d),
+                p_l, p_r = midpoint_states(p[i], p[k], 2.0 * axis_component(grad, i, P, s0, s1, s2),
+                                           2.0 * axis_component(grad, k, P, s0, s1, s2),
                                            second_order, van_leer)
                 u_l, u_r = midpoint_states(u_i, u_k, 2.0 * velocity_gradient_along(grad, i, s0, s1, s2, e0, e1, e2, d),
                                            2.0 * velocity_gradient_along(grad, k, s0, s1, s2, e0, e1, e2, d),
@@ -212,13 +201,7 @@ def pairwise_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box, gamma, g
                 if continuity:  # (12): rho_i sum_k (m_k/rho_k) (v_i - v_k) . grad_i W_ik
                     dr += m[k] / rho[k] * (u_i - u_k) * dw
             dt_i[i] = h[i] / v_sig
-        acc[i, 0] = a0
-        if d > 1:
-            acc[i, 1] = a1
-        if d > 2:
-            acc[i, 2] = a2
-        dU[i] = du
-        drho[i] = rho[i] * dr
+        store_rates(i, a0, a1, a2, du, rho[i] * dr, acc, dU, drho)
     return min_or_nan(dt_i)
 
 
