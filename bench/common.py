@@ -19,7 +19,7 @@ import numpy as np
 VARIANTS = (("av-sph", None, {}),
             ("gsph-method1", "exact", {}), ("gsph-method1", "hllc", {}), ("gsph-method1", "two-shock", {}),
             ("gsph-method2", "exact", {}), ("gsph-method2", "hllc", {}), ("gsph-method2", "two-shock", {}),
-            ("gsph-method2", "hllc", {"axes": "eigen"}))
+            ("gsph-method2", "hllc", {"axes": "eigen"}), ("gsph-pairwise", "hllc", {}))
 
 #: the issue's reference set-up: standard Sod, N = 720, fixed dt = 1e-4 to t = 0.15 (1500 steps)
 SOD_720 = {"problem": {"name": "sod", "preset": "standard", "n_particles": 720},
@@ -149,8 +149,9 @@ class _JitProxy:
 
 
 #: loop name in the generated modules -> phase
-LOOP_PHASES = {"density_summation": "density", "eigen_frames": "gradients", "method1_rates": "riemann/force",
-               "method2_rates": "riemann/force", "av_sph_rates": "riemann/force"}
+LOOP_PHASES = {"density_summation": "density", "eigen_frames": "gradients", "pairwise_gradients": "gradients",
+               "method1_rates": "riemann/force", "method2_rates": "riemann/force", "av_sph_rates": "riemann/force",
+               "pairwise_rates": "riemann/force"}
 PHASES = ("neighbours", "density", "gradients", "riemann/force", "h + EOS", "integration", "output",
           "other")
 
