@@ -65,3 +65,18 @@ def test_gsph_bench_dispatches_to_the_suite(monkeypatch, tmp_path):
     assert cli.main(["bench", "--only", "steps", "ceiling", "--large", "-o", str(out)]) == 0
     assert seen["only"] == ["steps", "ceiling"] and seen["large"] and seen["output"] == str(out)
     assert seen["threads"] == 1 and not seen["quick"]
+
+
+def test_black_hole_benchmark_config_takes_kernel_and_eta():
+    import argparse
+
+    from bench.black_hole_paper import config
+
+    args = argparse.Namespace(initial="shocked", n_azimuth=32, t_end=10.0, integrator="predictor-corrector",
+                              snapshots=3, cfl=0.3, floor=False, kernel="wendland-c2", eta=2.0)
+    cfg = config("gsph-pairwise", args)
+    assert cfg["kernel"] == {"name": "wendland-c2"} and cfg["method"] == {"name": "gsph-pairwise", "eta": 2.0}
+    assert cfg["problem"] == {"name": "black-hole", "preset": "paper", "initial": "shocked", "n_azimuth": 32,
+                              "t_end": 10.0}
+    plain = config("gsph-method2", argparse.Namespace(**{**vars(args), "kernel": None, "eta": None}))
+    assert "kernel" not in plain and plain["method"] == {"name": "gsph-method2", "axes": "cartesian"}
