@@ -9,11 +9,13 @@ Instances carry validated parameters; numba work is bound through
 
 from __future__ import annotations
 
+import types
+import typing
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, ValidationInfo, field_validator
 
 if TYPE_CHECKING:  # pragma: no cover
     from framework.particles import ParticleSet
@@ -21,9 +23,32 @@ if TYPE_CHECKING:  # pragma: no cover
 KINDS = ("kernel", "riemann", "method", "integrator", "problem")
 
 
-class Params(BaseModel):
+def _numeric(annotation) -> bool:
+    """A field that takes a number (int or float, alone or in a union) and no str or bool."""
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        args = typing.get_args(annotation)
+    else:
+        args = (annotation,)
+    takes_text = any(a in (str, bool) or typing.get_origin(a) is typing.Literal for a in args)
+    return not takes_text and any(a in (int, float) for a in args)
+
+
+class NumbersOnly(BaseModel):
+    """Numeric fields take numbers, not strings or booleans: pydantic's lax mode would read
+    ``cfl = "0.5"`` as 0.5 and ``n_particles = true`` as 1 (and strict mode would refuse
+    TOML arrays for tuple fields)."""
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _numbers_only(cls, value, info: ValidationInfo):
+        if isinstance(value, (str, bool)) and _numeric(cls.model_fields[info.field_name].annotation):
+            raise ValueError("expected a number, not a string or a boolean")
+        return value
+
+
+class Params(NumbersOnly):
     """Base of every component's parameter model: unknown keys are errors, and so are the
-    non-finite floats TOML can spell (``inf``, ``nan``)."""
+    non-finite floats TOML can spell (``inf``, ``nan``) and numbers given as strings or booleans."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 

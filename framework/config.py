@@ -15,6 +15,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from framework.components import NumbersOnly
 from framework.registry import UnknownComponentError, get_component
 
 DEFAULTS = {"kernel": "cubic-spline", "riemann": "hllc"}  # integrator: the method's default_integrator
@@ -24,7 +25,7 @@ class ConfigError(ValueError):
     """A config that cannot be read or validated; the message is one line."""
 
 
-class RunSection(BaseModel):
+class RunSection(NumbersOnly):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)  # TOML has inf and nan literals
 
     t_end: float | None = Field(None, gt=0, description="end time (default: the problem's)")

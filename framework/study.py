@@ -62,6 +62,7 @@ from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError,
 
 from framework.config import (ConfigError, RunConfig, RunSection, apply_overrides, describe_validation_error,
                               read_toml)
+from framework.components import NumbersOnly
 from framework.registry import UnknownComponentError, get_component
 
 COMPONENTS = ("problem", "method", "riemann", "kernel", "integrator")
@@ -79,7 +80,7 @@ class StudyError(ConfigError):
 
 
 # -- configuration -------------------------------------------------------------------------
-class StudySection(BaseModel):
+class StudySection(NumbersOnly):
     """``[study]``: what the study is called and what it keeps of each variant."""
 
     model_config = ConfigDict(extra="forbid")

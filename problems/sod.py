@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from framework.components import Params, Problem
+from framework.components import NumbersOnly, Params, Problem
 from framework.hookspecs import hookimpl
 from framework.particles import ParticleSet
 from problems.riemann_states import STATES
@@ -26,7 +26,7 @@ ALIASES = {"paper": "sod-paper", "standard": "sod-standard"}
 PRESETS = sorted(set(ALIASES) | set(STATES))
 
 
-class State(BaseModel):
+class State(NumbersOnly):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     density: float = Field(gt=0)
     velocity: float = 0.0

@@ -69,9 +69,11 @@ nonfinite = st.sampled_from([math.inf, -math.inf, math.nan])
 words = st.text(string.ascii_lowercase, min_size=1, max_size=12).filter(
     lambda w: w not in {"inf", "nan", "infinity", "true", "false", "yes", "no", "on", "off", "t", "f", "y", "n"})
 identifiers = st.text(string.ascii_letters + string.digits + "_-", min_size=1, max_size=16)
-#: never coerced to a number, a string or a bool by pydantic's lax mode
-not_a_number = st.one_of(words, st.lists(st.integers(), min_size=1, max_size=3),
+#: never a number: numbers spelled as strings and booleans too (framework.components.NumbersOnly)
+not_a_number = st.one_of(words, st.floats(allow_nan=False).map(repr), st.integers().map(str), st.booleans(),
+                         st.lists(st.integers(), min_size=1, max_size=3),
                          st.dictionaries(identifiers, st.integers(), min_size=1, max_size=2))
+#: never coerced to a string or a bool by pydantic's lax mode
 not_a_string = st.one_of(st.integers(), st.floats(allow_nan=False), st.lists(words, min_size=1, max_size=2),
                          st.dictionaries(identifiers, st.integers(), min_size=1, max_size=2))
 not_a_section = st.one_of(st.integers(), st.floats(allow_nan=False), st.booleans(),
@@ -114,7 +116,7 @@ TYPED = {  # (section, key): strategy of wrong types
                                  ("integrator", "name")]},
     ("run", "progress"): st.one_of(st.lists(st.integers(), min_size=1), st.dictionaries(identifiers, st.integers(),
                                                                                        min_size=1)),
-    ("run", "snapshots"): st.one_of(words, st.lists(words, min_size=1, max_size=2)),
+    ("run", "snapshots"): st.one_of(words, st.booleans(), st.integers().map(str), st.lists(words, min_size=1, max_size=2)),
     ("problem", "domain"): st.one_of(words, st.lists(st.floats(allow_nan=False), min_size=3, max_size=4),
                                      st.lists(st.floats(allow_nan=False), max_size=1)),
 }

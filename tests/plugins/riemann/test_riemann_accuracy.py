@@ -28,7 +28,8 @@ def error_table():
         if not line.startswith("|"):
             break
         cells = [c.strip().strip("`") for c in line.strip("|").split("|")]
-        params = dict(kv.split("=") for kv in cells[1].split(",")) if cells[1] != "-" else {}
+        params = {k: int(v) if v.isdigit() else v for k, v in (kv.split("=") for kv in cells[1].split(","))
+                  } if cells[1] != "-" else {}
         rows.append(pytest.param(CLASSES[cells[0]](params), [float(c) for c in cells[2:7]], float(cells[7]),
                                  id=f"{cells[0]}[{cells[1]}]"))
     return rows
