@@ -26,7 +26,7 @@ import math
 import numba
 import numpy as np
 
-from framework.neighbours import CELL_SPREAD, _bin, _cell_range, _counting_sort, _grid, _unit, cell_widths
+from framework.neighbours import CELL_SPREAD, _bin, _bounds, _cell_range, _counting_sort, _grid, _unit, cell_widths
 from plugins.kernels.cubic_spline import SIGMA_1, SIGMA_2, shape
 from plugins.riemann.hllc import star_pressure as hllc_star
 
@@ -53,27 +53,6 @@ def update(x, v, rho, U, acc, dU, drho, m, fixed, dt, eta, gamma, h, e, p, c):
         e[i] = U[i] - 0.5 * v2
         p[i] = (gamma - 1.0) * rho[i] * e[i]
         c[i] = math.sqrt(gamma * p[i] / rho[i]) if p[i] > 0 and rho[i] > 0 else 0.0
-
-
-@numba.njit(cache=True)
-def bounds(x, h, period):
-    n, d = x.shape
-    lo = np.zeros(3)
-    hi = np.zeros(3)
-    for s in range(3 - d, 3):
-        lo[s], hi[s] = np.inf, -np.inf
-    h_min, h_max = np.inf, 0.0
-    for i in range(n):
-        for k in range(d):
-            s = 3 - d + k
-            lo[s] = min(lo[s], x[i, k])
-            hi[s] = max(hi[s], x[i, k])
-        h_min = min(h_min, h[i])
-        h_max = max(h_max, h[i])
-    for s in range(3):
-        if period[s] > 0:
-            lo[s], hi[s] = 0.0, period[s]
-    return lo, hi, h_min, h_max
 
 
 @numba.njit(cache=True)
@@ -260,7 +239,7 @@ class FusedStep:
 
     def rates(self) -> float:
         x, h, period = self.x, self.h, self.period
-        lo, hi, h_min, h_max = bounds(x, h, period)
+        lo, hi, h_min, h_max = _bounds(x, h, period)
         reach = SUPPORT * max(h_min, h_max / CELL_SPREAD)
         size, ncell = _grid(lo, hi, period, cell_widths(reach), 2 * x.shape[0] + 64)
         n_cells = int(ncell.prod())
