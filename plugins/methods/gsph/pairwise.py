@@ -77,19 +77,22 @@ def pairwise_gradients(x, v, m, rho, p, h, offsets, indices, box, grad):
             e20 += s2 * g0
             e21 += s2 * g1
             e22 += s2 * g2
-            for fld in range(grad.shape[1]):
-                if fld == RHO:
-                    dq = rho[k] - rho[i]
-                elif fld == P:
-                    dq = p[k] - p[i]
-                else:
-                    dq = v[k, fld - V] - v[i, fld - V]
-                grad[i, fld, 0] += dq * g0
-                if d > 1:
-                    grad[i, fld, 1] += dq * g1
-                if d > 2:
-                    grad[i, fld, 2] += dq * g2
+            add_difference(grad, i, RHO, rho[k] - rho[i], g0, g1, g2)
+            add_difference(grad, i, P, p[k] - p[i], g0, g1, g2)
+            for a in range(d):
+                add_difference(grad, i, V + a, v[k, a] - v[i, a], g0, g1, g2)
         solve_transposed(grad, i, d, e00, e01, e02, e10, e11, e12, e20, e21, e22)
+
+
+@numba.njit(cache=True, inline="always")
+def add_difference(grad, i, f, dq, g0, g1, g2):
+    """grad[i, f] += dq (g0, g1, g2), the components the dimension has."""
+    d = grad.shape[2]
+    grad[i, f, 0] += dq * g0
+    if d > 1:
+        grad[i, f, 1] += dq * g1
+    if d > 2:
+        grad[i, f, 2] += dq * g2
 
 
 @numba.njit(cache=True, inline="always")
