@@ -117,6 +117,9 @@ class BlackHoleParams(Params):
                                       "before it r_absorb is a reflecting wall (start-up that lets the shock form)")
     sink_layer: float = Field(2.0, ge=0, description="absorbed particles stay as fixed ghosts carrying their "
                               "exit state inward for this many smoothing lengths (0: removed at once)")
+    split_aspect: float = Field(0.0, ge=0, description="split a post-shock fluid particle radially in two when "
+                                "the analytic lattice there is more than this many times longer radially "
+                                "than azimuthally (0: never)")
     n_bins: int | None = Field(None, ge=4, description="radial bins of the diagnostics")
     t_end: float | None = Field(None, gt=0, description="end time (default: the preset's)")
 
@@ -292,7 +295,7 @@ class BlackHole(Problem):
         self._reset_counters()
 
     def _reset_counters(self):
-        self.counters = {"n_injected": 0, "n_absorbed": 0, "n_outflow": 0}
+        self.counters = {"n_injected": 0, "n_absorbed": 0, "n_outflow": 0, "n_split": 0}
         self.masses = {"injected_mass": 0.0, "absorbed_mass": 0.0, "outflow_mass": 0.0}
         self._rings: list[tuple[int, int]] = []  # (ring index j, first id) of the buffer rings
         self._next_ring = 0
@@ -386,6 +389,8 @@ class BlackHole(Problem):
                 absorbed[:] = False
             state.keep(~(absorbed | outflow))
             changed = True
+        if prm.split_aspect > 0 and self._split(state):
+            changed = True
         # 2. buffer rings on their analytic trajectories; 3. those past r_b become fluid
         self._place_buffer(state, t)
         crossed = [(j, i0) for j, i0 in self._rings if j * inflow.period - t <= 0.0]
@@ -412,6 +417,59 @@ class BlackHole(Problem):
             self._place_buffer(state, t)
             changed = True
         return changed
+
+    def _split(self, state) -> bool:
+        """Split each post-shock fluid particle of generation g (mass m_0 / 2^g) where the
+        analytic lattice aspect v T / (2 pi r / n) / 2^g exceeds split_aspect, into two of
+        half the mass at r -/+ delta (delta = v T / 2^(g+2), a quarter of the ring spacing),
+        each with the parent's lambda and the analytic dv/dr."""
+        inflow, f = self.inflow, state.fields
+        sol = inflow.solution
+        x = f["position"]
+        r = np.sqrt(np.einsum("ij,ij->i", x, x))
+        fluid = ~state.fixed & (r < sol.shock_radius) & (r > self.params.r_absorb)
+        if not fluid.any():
+            return False
+        g = np.rint(np.log2(inflow.particle_mass / f["mass"]))
+        idx = np.nonzero(fluid)[0]
+        traj = inflow.shocked
+        v_in = np.interp(r[idx], traj.r, traj.v)
+        aspect = v_in * inflow.period / (2.0 * np.pi * r[idx] / inflow.n) / 2.0 ** g[idx]
+        idx = idx[aspect > self.params.split_aspect]
+        if idx.size == 0:
+            return False
+        rr, gg, vv = r[idx], g[idx], np.interp(r[idx], traj.r, traj.v)
+        delta = vv * inflow.period / 2.0 ** (gg + 2)
+        dvdr = np.gradient(traj.v, traj.r)
+        slope = np.interp(rr, traj.r, dvdr)  # d v_in / dr
+        n_hat = x[idx] / rr[:, None]
+        t_hat = np.column_stack([-n_hat[:, 1], n_hat[:, 0]])
+        v = f["velocity"][idx]
+        v_r = np.sum(v * n_hat, axis=1)
+        lam = rr * np.sum(v * t_hat, axis=1)
+        children = []
+        for sign in (-1.0, 1.0):
+            r_c = rr + sign * delta
+            child = {name: arr[idx].copy() for name, arr in f.items()}
+            child["position"] = n_hat * r_c[:, None]
+            child["velocity"] = (n_hat * (v_r - sign * delta * slope)[:, None] + t_hat * (lam / r_c)[:, None])
+            child["mass"] = 0.5 * f["mass"][idx]
+            if "smoothing_length" in child:
+                child["smoothing_length"] = child["smoothing_length"] / math.sqrt(2.0)
+            if "total_energy" in child:
+                child["total_energy"] = child["internal_energy"] + 0.5 * np.sum(child["velocity"] ** 2, axis=1)
+            children.append(child)
+        new = ParticleSet(np.zeros((0, 2)), np.zeros((0, 2)), 0.0, 0.0)
+        new.fields = {name: np.concatenate([children[0][name], children[1][name]]) for name in f}
+        new.fixed = np.zeros(2 * idx.size, bool)
+        new.ids = np.arange(2 * idx.size)
+        keep = np.ones(len(state), bool)
+        keep[idx] = False
+        state.keep(keep)
+        state.append(new)
+        self.counters["n_split"] += idx.size
+        self.counters["n_injected"] += 2 * idx.size
+        return True
 
     def _add_ghosts(self, state, absorbed, r):
         """Absorbed particles become fixed ghosts: their state is frozen at the exit, so the
@@ -569,7 +627,7 @@ class BlackHole(Problem):
         r_shock = measure_shock_radius(centres, mach_p, self.inflow.solution.inner_sonic)
         r_steep = steepest_jump_radius(centres, mach_p)
         n_fluid = int(fluid.sum())
-        n_removed = self.counters["n_absorbed"] + self.counters["n_outflow"]
+        n_removed = self.counters["n_absorbed"] + self.counters["n_outflow"] + self.counters["n_split"]
         one, length, vel = {"units": "1"}, {"units": "code length"}, {"units": "code velocity"}
         mass_u = {"units": "code mass"}
         scalar = lambda value, attrs, long: ((), np.float64(value), {**attrs, "long_name": long})  # noqa: E731
