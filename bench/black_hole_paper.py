@@ -73,12 +73,13 @@ def numbers(label: str, path: Path) -> dict:
 
     from problems.black_hole import summary  # noqa: PLC0415
 
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        ds = ds.load()
+    with xr.open_dataset(path, engine="netcdf4") as ds:  # the per-particle arrays are not needed here
+        particles_ever = int(ds.sizes["particle"])
+        ds = ds.drop_vars([name for name, var in ds.variables.items() if "particle" in var.dims]).load()
     out = {"label": label, "path": str(path), "status": ds.attrs["status"], "message": ds.attrs.get("message", ""),
            "wall_time": float(ds.attrs["wall_time"]),
            "steps": int(ds.attrs["steps"]), "final_time": float(ds.attrs["final_time"]),
-           "particles_max": int(ds["n_fluid"].max()), "particles_ever": int(ds.sizes["particle"])}
+           "particles_max": int(ds["n_fluid"].max()), "particles_ever": particles_ever}
     try:
         out.update(summary(ds))
     except ValueError as exc:
@@ -151,14 +152,13 @@ def main(argv=None) -> int:
 
         from problems.black_hole_plots import save_figures  # noqa: PLC0415
 
-        runs = {}
-        for row in rows:
-            if "path" in row:
-                with xr.open_dataset(row["path"], engine="netcdf4") as ds:
-                    runs[row["label"]] = ds.load()
-        if runs:
+        runs = {row["label"]: xr.open_dataset(row["path"], engine="netcdf4") for row in rows if "path" in row}
+        try:  # opened lazily: the figures read the particles of two snapshots per run
             for path in save_figures(runs, args.figures, prefix="black_hole"):
                 print("figure:", path)
+        finally:
+            for ds in runs.values():
+                ds.close()
     print(f"total wall time {time.perf_counter() - t0:.0f} s")
     return 0
 

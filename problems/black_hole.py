@@ -91,8 +91,10 @@ from framework.particles import ParticleSet
 
 #: preset -> defaults of the fields left unset
 PRESETS = {
-    "fast": {"n_azimuth": 64, "t_end": 500.0, "n_bins": 48, "absorb_from": 0.0, "initial": "pre-shock"},
-    "paper": {"n_azimuth": 128, "t_end": 1500.0, "n_bins": 64, "absorb_from": 0.0, "initial": "shocked"},
+    "fast": {"n_azimuth": 64, "t_end": 500.0, "n_bins": 48, "absorb_from": 0.0, "initial": "pre-shock",
+             "split_aspect": 0.0},
+    "paper": {"n_azimuth": 128, "t_end": 1500.0, "n_bins": 64, "absorb_from": 0.0, "initial": "shocked",
+              "split_aspect": 1.5},
 }
 #: radial spacing / azimuthal spacing of the injected lattice at r_b (hexagonal)
 ASPECT = math.sqrt(3.0) / 2.0
@@ -117,9 +119,9 @@ class BlackHoleParams(Params):
                                       "before it r_absorb is a reflecting wall (start-up that lets the shock form)")
     sink_layer: float = Field(2.0, ge=0, description="absorbed particles stay as fixed ghosts carrying their "
                               "exit state inward for this many smoothing lengths (0: removed at once)")
-    split_aspect: float = Field(0.0, ge=0, description="split a post-shock fluid particle radially in two when "
-                                "the analytic lattice there is more than this many times longer radially "
-                                "than azimuthally (0: never)")
+    split_aspect: float | None = Field(None, ge=0, description="post-shock fluid particles split radially in "
+                                       "two where the analytic ring lattice is more than this many times "
+                                       "longer radially than azimuthally (0: never; default: the preset's)")
     n_bins: int | None = Field(None, ge=4, description="radial bins of the diagnostics")
     t_end: float | None = Field(None, gt=0, description="end time (default: the preset's)")
 
@@ -284,7 +286,7 @@ class BlackHole(Problem):
     output_variables = ("particle_kind", "radial_mach", "specific_angular_momentum", "mach_profile",
                         "angular_momentum_profile", "surface_density_profile", "mass_flux_profile",
                         "bernoulli_profile", "bin_count", "enclosed_mass", "shock_radius",
-                        "shock_radius_steepest", "n_injected", "n_absorbed", "n_outflow", "n_removed",
+                        "shock_radius_steepest", "n_injected", "n_absorbed", "n_outflow", "n_split", "n_removed",
                         "n_fluid", "n_buffer", "n_ghost", "fluid_mass", "injected_mass", "absorbed_mass", "outflow_mass")
 
     def __init__(self, params=None):
@@ -292,6 +294,7 @@ class BlackHole(Problem):
         self._inflow = None
         self._static = None
         self._eta = None
+        self._split_radii = None
         self._reset_counters()
 
     def _reset_counters(self):
@@ -418,55 +421,65 @@ class BlackHole(Problem):
             changed = True
         return changed
 
+    @property
+    def split_radii(self) -> np.ndarray:
+        """r_g: a fluid particle of generation g (mass m / 2^g) splits inside r_g, the outermost
+        post-shock radius where the analytic ring lattice, v T radially by 2 pi r / N in azimuth,
+        is more than split_aspect 2^g times longer radially than azimuthally."""
+        if self._split_radii is None:
+            inflow, a_max = self.inflow, self.params.split_aspect
+            radii = []
+            if a_max > 0:
+                sol, traj = inflow.solution, inflow.shocked
+                post = (traj.r > self.params.r_absorb) & (traj.r < sol.shock_radius)
+                r = traj.r[post]
+                aspect = traj.v[post] * inflow.period * inflow.n / (2.0 * math.pi * r)
+                while np.any(aspect > a_max * 2.0 ** len(radii)):
+                    radii.append(float(r[aspect > a_max * 2.0 ** len(radii)].max()))
+            self._split_radii = np.array(radii)
+        return self._split_radii
+
     def _split(self, state) -> bool:
-        """Split each post-shock fluid particle of generation g (mass m_0 / 2^g) where the
-        analytic lattice aspect v T / (2 pi r / n) / 2^g exceeds split_aspect, into two of
-        half the mass at r -/+ delta (delta = v T / 2^(g+2), a quarter of the ring spacing),
-        each with the parent's lambda and the analytic dv/dr."""
-        inflow, f = self.inflow, state.fields
-        sol = inflow.solution
-        x = f["position"]
+        """Split the fluid particles of generation g inside r_g (``split_radii``) in two of half
+        the mass at r -/+ delta, delta = v T / 2^(g+2) (a quarter of their ring spacing on the
+        analytic solution). Each child keeps the parent's lambda, internal energy and density and
+        gets the analytic radial velocity slope, v_r -/+ delta dv_r/dr: mass, momentum along r
+        and angular momentum are conserved exactly."""
+        inflow, f, radii = self.inflow, state.fields, self.split_radii
+        x, m = f["position"], f["mass"]
         r = np.sqrt(np.einsum("ij,ij->i", x, x))
-        fluid = ~state.fixed & (r < sol.shock_radius) & (r > self.params.r_absorb)
-        if not fluid.any():
-            return False
-        g = np.rint(np.log2(inflow.particle_mass / f["mass"]))
-        idx = np.nonzero(fluid)[0]
-        traj = inflow.shocked
-        v_in = np.interp(r[idx], traj.r, traj.v)
-        aspect = v_in * inflow.period / (2.0 * np.pi * r[idx] / inflow.n) / 2.0 ** g[idx]
-        idx = idx[aspect > self.params.split_aspect]
+        g = np.rint(np.log2(inflow.particle_mass / m)).astype(np.int64)
+        limit = np.where(g < radii.size, radii[np.minimum(g, radii.size - 1)], 0.0)
+        idx = np.nonzero(~state.fixed & (r < limit) & (r > self.params.r_absorb))[0]
         if idx.size == 0:
             return False
-        rr, gg, vv = r[idx], g[idx], np.interp(r[idx], traj.r, traj.v)
-        delta = vv * inflow.period / 2.0 ** (gg + 2)
-        dvdr = np.gradient(traj.v, traj.r)
-        slope = np.interp(rr, traj.r, dvdr)  # d v_in / dr
+        traj = inflow.shocked
+        rr = r[idx]
+        delta = np.interp(rr, traj.r, traj.v) * inflow.period / 2.0 ** (g[idx] + 2)
+        slope = np.interp(rr, traj.r, np.gradient(traj.v, traj.r))  # d v_in / dr
         n_hat = x[idx] / rr[:, None]
         t_hat = np.column_stack([-n_hat[:, 1], n_hat[:, 0]])
         v = f["velocity"][idx]
-        v_r = np.sum(v * n_hat, axis=1)
-        lam = rr * np.sum(v * t_hat, axis=1)
-        children = []
+        v_r, lam = np.sum(v * n_hat, axis=1), rr * np.sum(v * t_hat, axis=1)
+        halves = []
         for sign in (-1.0, 1.0):
             r_c = rr + sign * delta
-            child = {name: arr[idx].copy() for name, arr in f.items()}
+            child = {name: arr[idx] for name, arr in f.items()}
             child["position"] = n_hat * r_c[:, None]
-            child["velocity"] = (n_hat * (v_r - sign * delta * slope)[:, None] + t_hat * (lam / r_c)[:, None])
-            child["mass"] = 0.5 * f["mass"][idx]
-            if "smoothing_length" in child:
+            child["velocity"] = n_hat * (v_r - sign * delta * slope)[:, None] + t_hat * (lam / r_c)[:, None]
+            child["mass"] = 0.5 * m[idx]
+            if "smoothing_length" in child:  # h = eta (m / rho)^(1/2)
                 child["smoothing_length"] = child["smoothing_length"] / math.sqrt(2.0)
             if "total_energy" in child:
                 child["total_energy"] = child["internal_energy"] + 0.5 * np.sum(child["velocity"] ** 2, axis=1)
-            children.append(child)
-        new = ParticleSet(np.zeros((0, 2)), np.zeros((0, 2)), 0.0, 0.0)
-        new.fields = {name: np.concatenate([children[0][name], children[1][name]]) for name in f}
-        new.fixed = np.zeros(2 * idx.size, bool)
-        new.ids = np.arange(2 * idx.size)
-        keep = np.ones(len(state), bool)
-        keep[idx] = False
-        state.keep(keep)
-        state.append(new)
+            halves.append(child)
+        children = ParticleSet(np.concatenate([h["position"] for h in halves]),
+                               np.concatenate([h["velocity"] for h in halves]), 0.0, 0.0)
+        children.fields = {name: np.concatenate([h[name] for h in halves]) for name in f}
+        parents = np.zeros(len(state), bool)
+        parents[idx] = True
+        state.keep(~parents)
+        state.append(children)
         self.counters["n_split"] += idx.size
         self.counters["n_injected"] += 2 * idx.size
         return True
@@ -659,10 +672,11 @@ class BlackHole(Problem):
             "n_buffer": scalar(int(np.sum(kind == 1)), one, "fixed inflow particles outside r_b"),
             "n_ghost": scalar(int(np.sum(kind == 2)), one, "sink ghosts inside r_absorb"),
             "n_injected": scalar(self.counters["n_injected"], one, "particles that became fluid so far "
-                                 "(initial fill included)"),
+                                 "(initial fill and children of splits included)"),
             "n_absorbed": scalar(self.counters["n_absorbed"], one, "particles removed inside r_absorb so far"),
             "n_outflow": scalar(self.counters["n_outflow"], one, "particles removed beyond the buffer so far"),
-            "n_removed": scalar(n_removed, one, "particles removed so far (absorbed + outflow)"),
+            "n_split": scalar(self.counters["n_split"], one, "particles split in two so far"),
+            "n_removed": scalar(n_removed, one, "particles removed so far (absorbed + outflow + split)"),
             "fluid_mass": scalar(float(m[fluid].sum()), mass_u, "fluid mass in the domain"),
         }
         for name, long in (("injected_mass", "mass that became fluid so far"),
@@ -711,7 +725,10 @@ class BlackHole(Problem):
             "analytic_mass_accretion_rate": scalar(sol.mass_accretion_rate, {"units": "code mass / code time"},
                                                    "analytic accretion rate 2 pi r Sigma v"),
             "ring_period": scalar(inflow.period, {"units": "code time"}, "time between injected rings T"),
-            "particle_mass": scalar(inflow.particle_mass, {"units": "code mass"}, "mass of every particle"),
+            "particle_mass": scalar(inflow.particle_mass, {"units": "code mass"},
+                                    "mass of an injected particle (a split halves it)"),
+            "split_radius": (("split_generation",), self.split_radii, {
+                **length, "long_name": "particles of generation g (mass m / 2^g) split inside split_radius[g]"}),
         }
 
 

@@ -37,15 +37,15 @@ def _finish(fig, path):
 
 
 def _radius(ds, k):
-    x = ds["position"].values[k]
+    x = ds["position"][k].values
     return np.hypot(x[:, 0], x[:, 1])
 
 
 def _fluid(ds, k):
     """Present, non-buffer particles of snapshot k."""
-    present = np.isfinite(ds["density"].values[k])
+    present = np.isfinite(ds["density"][k].values)
     if "particle_kind" in ds:
-        present &= ds["particle_kind"].values[k] == 0
+        present &= ds["particle_kind"][k].values == 0
     return present
 
 
@@ -74,7 +74,7 @@ def plot_particles(ds, indices=None, path=None, max_radius=None, label=None):
     r_a = float(ds["radius_edge"].values[0])
     r_s = float(ds["analytic_shock_radius"])
     lim = max_radius or 1.05 * r_b
-    rho_all = np.concatenate([ds["density"].values[k][_fluid(ds, k)] for k in indices])
+    rho_all = np.concatenate([ds["density"][k].values[_fluid(ds, k)] for k in indices])
     norm = LogNorm(vmin=max(np.nanmin(rho_all), 1e-3 * np.nanmax(rho_all)), vmax=np.nanmax(rho_all))
     fig, axes = plt.subplots(1, len(indices), figsize=(5.2 * len(indices), 5.0), squeeze=False,
                              constrained_layout=True)
@@ -82,8 +82,8 @@ def plot_particles(ds, indices=None, path=None, max_radius=None, label=None):
     size = float(np.clip(4e3 / max(n_points, 1), 0.3, 6.0))
     for letter, ax, k in zip("abcdefgh", axes[0], indices):
         keep = _fluid(ds, k)
-        x = ds["position"].values[k][keep]
-        sc = ax.scatter(x[:, 0], x[:, 1], c=ds["density"].values[k][keep], s=size, cmap="viridis",
+        x = ds["position"][k].values[keep]
+        sc = ax.scatter(x[:, 0], x[:, 1], c=ds["density"][k].values[keep], s=size, cmap="viridis",
                         norm=norm, linewidths=0, rasterized=True)
         for radius, style in ((r_s, "-"), (r_a, "--"), (r_b, "--")):
             if np.isfinite(radius):
@@ -94,7 +94,7 @@ def plot_particles(ds, indices=None, path=None, max_radius=None, label=None):
         ax.set_aspect("equal")
         ax.set_xlabel("x [r_g]")
         ax.set_ylabel("y [r_g]")
-        shocked = np.isfinite(float(ds["shock_radius"].values[k]))
+        shocked = np.isfinite(float(ds["shock_radius"][k].values))
         phase = "post-shock" if shocked and k > 0 else ("initial" if k == 0 else "pre-shock")
         ax.set_title(f"({letter}) {phase}, t = {float(ds['time'][k]):.0f}, {int(keep.sum())} particles")
     fig.colorbar(sc, ax=axes[0].tolist(), label="surface density", shrink=0.85)
@@ -127,9 +127,9 @@ def plot_profiles(runs, path=None, fraction: float = 1.0 / 3.0, particles: bool 
             k = ds.sizes["time"] - 1
             keep = _fluid(ds, k)
             r = _radius(ds, k)[keep]
-            ax_l.plot(r, ds["specific_angular_momentum"].values[k][keep], ".", ms=1.0, color=colour, alpha=0.25,
+            ax_l.plot(r, ds["specific_angular_momentum"][k].values[keep], ".", ms=1.0, color=colour, alpha=0.25,
                       rasterized=True)
-            ax_m.plot(r, ds["radial_mach"].values[k][keep], ".", ms=1.0, color=colour, alpha=0.25, rasterized=True)
+            ax_m.plot(r, ds["radial_mach"][k].values[keep], ".", ms=1.0, color=colour, alpha=0.25, rasterized=True)
         t0, t1 = float(ds["time"][window[0]]), float(ds["time"][window[-1]])
         ax_l.plot(rc, lam, "o-", ms=3, color=colour, label=f"{label} (mean t = {t0:.0f}-{t1:.0f})")
         ax_m.plot(rc, mach, "o-", ms=3, color=colour, label=label)

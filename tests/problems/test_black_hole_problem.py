@@ -231,6 +231,66 @@ def test_reflecting_wall_before_the_sink_opens():
 
 
 # ----------------------------------------------------------------------------- gravity
+@pytest.mark.parametrize("split_aspect", [1.0, 1.5, 2.0])
+def test_split_radii_are_where_the_analytic_lattice_is_too_long(analytic, split_aspect):
+    """r_g is where the ring lattice of the analytic shocked flow, v T radially by 2 pi r / N
+    in azimuth, is split_aspect 2^g times longer radially (the first ring after a split
+    is 2^g times closer)."""
+    prob = make(initial="shocked", split_aspect=split_aspect)
+    n = prob.params.n_azimuth
+    v_b = float(analytic.radial_velocity(R_B, "outer"))
+    period = math.sqrt(3.0) / 2.0 * (2.0 * math.pi * R_B / n) / v_b
+
+    def aspect(r):
+        return float(analytic.radial_velocity(r, "inner")) * period * n / (2.0 * math.pi * r)
+
+    radii = prob.split_radii
+    assert radii.size >= 3 and np.all(np.diff(radii) < 0) and radii[-1] > 2.0 and radii[0] < analytic.shock_radius
+    for g, r in enumerate(radii):
+        assert aspect(r) == pytest.approx(split_aspect * 2.0**g, rel=0.01)
+    assert aspect(2.0) < split_aspect * 2.0**radii.size  # no further generation before the sink
+    assert make(initial="shocked").split_radii.size == 0  # the fast preset does not split
+
+
+def test_split_halves_particles_and_conserves_mass_and_angular_momentum(analytic):
+    prob = make(initial="shocked", preset="paper", n_azimuth=32)
+    state = prob.initial_particles()
+    state.require("smoothing_length", "sound_speed", "total_energy")
+    state.smoothing_length[:] = 1.2 * np.sqrt(state.mass / state.density)
+    x, v, m = state.position, state.velocity, state.mass
+    r = radius(x)
+    parents = ~state.fixed & (r < prob.split_radii[0]) & (r > 2.0)
+    assert parents.sum() >= 32
+    before = {"n": len(state), "mass": m.sum(), "L": np.sum(m * (x[:, 0] * v[:, 1] - x[:, 1] * v[:, 0])),
+              "parent_ids": set(state.ids[parents]), "next": state.next_id, "r": r[parents], "m": m[parents].copy(),
+              "lam": (x[parents, 0] * v[parents, 1] - x[parents, 1] * v[parents, 0]),
+              "e": state.internal_energy[parents].copy()}
+    assert prob.after_step(state, 1e-6)
+    k = int(parents.sum())
+    x, v, m = state.position, state.velocity, state.mass
+    assert len(state) == before["n"] + k and prob.counters["n_split"] == k
+    assert m.sum() == pytest.approx(before["mass"], rel=1e-14)
+    lam = x[:, 0] * v[:, 1] - x[:, 1] * v[:, 0]
+    assert np.sum(m * lam) == pytest.approx(before["L"], rel=1e-12)
+    new = state.ids >= before["next"]
+    assert new.sum() == 2 * k and not state.fixed[new].any()
+    assert before["parent_ids"].isdisjoint(state.ids)  # the parents are gone, the children are new
+    snap = prob.snapshot_variables(state, 1e-6)
+    assert snap["n_injected"][1] - snap["n_removed"][1] == snap["n_fluid"][1] == (~state.fixed).sum()
+    # children: half the mass, the parent's lambda and internal energy, a quarter of the
+    # analytic ring spacing inside and outside the parent along its radius
+    order = np.argsort(before["r"])
+    r_c = radius(x[new]).reshape(2, k)
+    assert np.allclose(m[new], np.tile(before["m"] / 2, 2))
+    assert np.allclose(np.sort(lam[new].reshape(2, k).mean(axis=0)), np.sort(before["lam"]), rtol=1e-12)
+    assert np.allclose(np.sort(state.internal_energy[new][:k]), np.sort(before["e"]))
+    period = float(prob.static_variables()["ring_period"][1])
+    spacing = np.sort(analytic.radial_velocity(before["r"], "inner") * period)
+    assert np.allclose(np.sort(r_c[1] - r_c[0]), spacing / 2, rtol=1e-3)
+    assert np.allclose(np.sort(r_c.mean(axis=0)), before["r"][order], rtol=1e-12)
+    assert np.allclose(state.smoothing_length[new], 1.2 * np.sqrt(m[new] / state.density[new]))
+
+
 def test_paczynski_wiita_gravity_is_a_source_on_fluid_only():
     from framework.particles import ParticleSet
 
@@ -420,3 +480,47 @@ def test_empty_start_fills_from_r_b_along_the_inflow(analytic):
     assert r_front <= sol.y[0, -1] * 1.001
     n = 24
     assert ds["n_injected"].values[0] == n and ds["n_fluid"].values[-1] == ds["n_injected"].values[-1]
+
+
+@pytest.fixture(scope="module")
+def shocked_runs():
+    """gsph-pairwise from the analytic shocked state, N = 64, t = 300, with and without
+    the radial splitting of the inner post-shock particles."""
+    import framework
+
+    runs = {}
+    for split in (0.0, 1.5):
+        cfg = {"problem": {"name": "black-hole", "preset": "fast", "initial": "shocked", "t_end": 300.0,
+                           "split_aspect": split},
+               "method": {"name": "gsph-pairwise"}, "run": {"snapshots": 31}}
+        runs[split] = framework.run(cfg, progress=False)
+        assert runs[split].attrs["status"] == "completed", runs[split].attrs["message"]
+    return runs
+
+
+def test_splitting_holds_the_shock_that_the_unresolved_inner_zone_loses(shocked_runs):
+    """Inside r ~ 4 the equal-mass rings are up to 20 times longer radially than azimuthally,
+    so a ring feels mostly itself; splitting them radially (split_aspect 1.5) keeps the shock
+    at the analytic 14.68 over t = 200-300 (measured: +1.9 %, post-shock lambda within 3.0 %);
+    without it the shock is at +43 % and lambda off by 10 %."""
+    split, plain = summary(shocked_runs[1.5]), summary(shocked_runs[0.0])
+    assert abs(split["shock_radius_error"]) < 0.10 and split["lambda_post_max_deviation"] < 0.05
+    assert plain["shock_radius_error"] > 0.20 and plain["lambda_post_max_deviation"] > 0.08
+    assert split["mass_flux_max_deviation"] < 0.5 * plain["mass_flux_max_deviation"]
+
+
+def test_bookkeeping_closes_with_splits(shocked_runs):
+    ds = shocked_runs[1.5]
+    present = np.isfinite(ds["density"].values)
+    fluid = present & (ds["particle_kind"].values == 0)
+    assert ds["n_split"].values[-1] > 0 and np.all(np.diff(ds["n_split"].values) >= 0)
+    assert np.array_equal(ds["n_injected"].values - ds["n_removed"].values, fluid.sum(axis=1))
+    per_particle = np.broadcast_to(ds["mass"].values, fluid.shape)
+    assert np.allclose(ds["fluid_mass"].values, np.where(fluid, per_particle, 0.0).sum(axis=1), rtol=1e-12)
+    assert np.allclose(ds["injected_mass"].values - ds["absorbed_mass"].values - ds["outflow_mass"].values,
+                       ds["fluid_mass"].values, rtol=1e-12)
+    # masses are m / 2^g, and split particles are found only near and inside split_radius[0]
+    m0, radii = float(ds["particle_mass"]), ds["split_radius"].values
+    g = np.rint(np.log2(m0 / per_particle[fluid])).astype(int)
+    assert np.allclose(per_particle[fluid], m0 / 2.0**g) and g.max() >= 3
+    assert np.all(radius(ds["position"].values[fluid][g > 0]) < 1.2 * radii[0])
