@@ -30,7 +30,7 @@ METHODS = {
     "gsph-method2": {"name": "gsph-method2", "axes": "cartesian"},
     "gsph-method2-eigen": {"name": "gsph-method2", "axes": "eigen"},
     "gsph-method1": {"name": "gsph-method1"},
-    "gsph-pairwise": {"name": "gsph-pairwise"},
+    "gsph-pairwise": {"name": "gsph-pairwise", "limiter": "van-leer"},  # minmod dissipates the shear
     "av-sph": {"name": "av-sph"},
     "av-sph-monaghan": {"name": "av-sph", "energy": "monaghan"},
 }
