@@ -30,7 +30,7 @@ METHODS = {
     "gsph-method2": {"name": "gsph-method2", "axes": "cartesian"},
     "gsph-method2-eigen": {"name": "gsph-method2", "axes": "eigen"},
     "gsph-method1": {"name": "gsph-method1"},
-    "gsph-pairwise": {"name": "gsph-pairwise", "limiter": "van-leer"},  # minmod dissipates the shear
+    "gsph-pairwise": {"name": "gsph-pairwise"},
     "av-sph": {"name": "av-sph"},
     "av-sph-monaghan": {"name": "av-sph", "energy": "monaghan"},
 }
@@ -122,7 +122,8 @@ def main(argv=None) -> int:
     parser.add_argument("--initial", default="shocked", choices=("shocked", "pre-shock", "empty"))
     parser.add_argument("--integrator", default="predictor-corrector")
     parser.add_argument("--cfl", type=float, default=0.3)
-    parser.add_argument("--snapshots", type=int, default=61)
+    parser.add_argument("--snapshots", type=int, default=31,
+                        help="snapshots (the output grows with them: about 2 GB per run at 31 with splitting)")
     parser.add_argument("--floor", action="store_true", help="run.on_instability = 'floor'")
     parser.add_argument("--kernel", default=None, help="kernel name (default: cubic-spline)")
     parser.add_argument("--eta", type=float, default=None, help="method.eta, h = eta (m/rho)^(1/2)")

@@ -76,7 +76,7 @@ def test_black_hole_benchmark_config_takes_kernel_and_eta():
                               snapshots=3, cfl=0.3, floor=False, kernel="wendland-c2", eta=2.0)
     cfg = config("gsph-pairwise", args)
     assert cfg["kernel"] == {"name": "wendland-c2"}
-    assert cfg["method"] == {"name": "gsph-pairwise", "limiter": "van-leer", "eta": 2.0}
+    assert cfg["method"] == {"name": "gsph-pairwise", "eta": 2.0}
     assert cfg["problem"] == {"name": "black-hole", "preset": "paper", "initial": "shocked", "n_azimuth": 32,
                               "t_end": 10.0}
     plain = config("gsph-method2", argparse.Namespace(**{**vars(args), "kernel": None, "eta": None}))
