@@ -23,26 +23,41 @@ if TYPE_CHECKING:  # pragma: no cover
 KINDS = ("kernel", "riemann", "method", "integrator", "problem")
 
 
+def _alternatives(annotation) -> tuple:
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        return typing.get_args(annotation)
+    return (annotation,)
+
+
 def _numeric(annotation) -> bool:
     """A field that takes a number (int or float, alone or in a union) and no str or bool."""
-    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
-        args = typing.get_args(annotation)
-    else:
-        args = (annotation,)
+    args = _alternatives(annotation)
     takes_text = any(a in (str, bool) or typing.get_origin(a) is typing.Literal for a in args)
     return not takes_text and any(a in (int, float) for a in args)
 
 
+def _numeric_items(annotation) -> bool:
+    """A field that takes a list or tuple of numbers (``list[float]``, ``tuple[float, float]``)."""
+    return any(typing.get_origin(a) in (list, tuple)
+               and all(_numeric(item) for item in typing.get_args(a) if item is not Ellipsis)
+               for a in _alternatives(annotation))
+
+
 class NumbersOnly(BaseModel):
-    """Numeric fields take numbers, not strings or booleans: pydantic's lax mode would read
-    ``cfl = "0.5"`` as 0.5 and ``n_particles = true`` as 1 (and strict mode would refuse
-    TOML arrays for tuple fields)."""
+    """Numeric fields, and the items of lists of numbers, take numbers, not strings or
+    booleans: pydantic's lax mode would read ``cfl = "0.5"`` as 0.5, ``n_particles = true``
+    as 1 and ``snapshots = ["0.5"]`` as [0.5] (and strict mode would refuse TOML arrays for
+    tuple fields)."""
 
     @field_validator("*", mode="before")
     @classmethod
     def _numbers_only(cls, value, info: ValidationInfo):
-        if isinstance(value, (str, bool)) and _numeric(cls.model_fields[info.field_name].annotation):
+        annotation = cls.model_fields[info.field_name].annotation
+        if isinstance(value, (str, bool)) and _numeric(annotation):
             raise ValueError("expected a number, not a string or a boolean")
+        if (isinstance(value, (list, tuple)) and any(isinstance(item, (str, bool)) for item in value)
+                and _numeric_items(annotation)):
+            raise ValueError("expected a list of numbers, not of strings or booleans")
         return value
 
 

@@ -26,6 +26,10 @@ BAD = {
     "cfl zero": ('snapshots = 2', 'snapshots = 2\ncfl = 0.0', "run.cfl"),
     "riemann for av-sph": ('[run]', '[riemann]\nname = "hllc"\n[run]', "riemann"),
     "unknown section": ('[run]', '[extras]\na = 1\n[run]', "extras"),
+    "number as a string": ('snapshots = 2', 'snapshots = 2\ncfl = "0.5"', "run.cfl"),
+    "times as strings": ('snapshots = 2', 'snapshots = ["0.05"]', "run.snapshots"),
+    "a boolean among the times": ('snapshots = 2', 'snapshots = [0.05, true]', "run.snapshots"),
+    "domain as strings": ('n_particles = 100', 'n_particles = 100\ndomain = ["-0.5", 0.5]', "problem.domain"),
 }
 
 

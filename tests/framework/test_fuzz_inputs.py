@@ -107,6 +107,8 @@ OUT_OF_RANGE = {
     ("method", "eta"): below(0.0),
     ("method", "density"): words.filter(lambda w: w not in ("summation", "continuity")),
 }
+#: list items that lax pydantic would read as numbers: "0.01" and true
+number_text = st.one_of(st.floats(0.001, 0.01).map(repr), st.booleans())
 TYPED = {  # (section, key): strategy of wrong types
     **{k: not_a_number for k in [("run", "cfl"), ("run", "t_end"), ("run", "dt"), ("run", "max_steps"),
                                  ("problem", "n_particles"), ("problem", "gamma"), ("problem", "interface"),
@@ -116,9 +118,11 @@ TYPED = {  # (section, key): strategy of wrong types
                                  ("integrator", "name")]},
     ("run", "progress"): st.one_of(st.lists(st.integers(), min_size=1), st.dictionaries(identifiers, st.integers(),
                                                                                        min_size=1)),
-    ("run", "snapshots"): st.one_of(words, st.booleans(), st.integers().map(str), st.lists(words, min_size=1, max_size=2)),
+    ("run", "snapshots"): st.one_of(words, st.booleans(), st.integers().map(str), st.lists(words, min_size=1, max_size=2),
+                                    st.lists(number_text, min_size=1, max_size=2)),
     ("problem", "domain"): st.one_of(words, st.lists(st.floats(allow_nan=False), min_size=3, max_size=4),
-                                     st.lists(st.floats(allow_nan=False), max_size=1)),
+                                     st.lists(st.floats(allow_nan=False), max_size=1),
+                                     st.tuples(number_text, st.floats(0.6, 2.0))),
 }
 
 
