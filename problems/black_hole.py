@@ -295,6 +295,7 @@ class BlackHole(Problem):
         self._static = None
         self._eta = None
         self._split_radii = None
+        self._dv_dr = None  # d v_in / dr along the analytic shocked trajectory
         self._reset_counters()
 
     def _reset_counters(self):
@@ -454,9 +455,11 @@ class BlackHole(Problem):
         if idx.size == 0:
             return False
         traj = inflow.shocked
+        if self._dv_dr is None:
+            self._dv_dr = np.gradient(traj.v, traj.r)
         rr = r[idx]
         delta = np.interp(rr, traj.r, traj.v) * inflow.period / 2.0 ** (g[idx] + 2)
-        slope = np.interp(rr, traj.r, np.gradient(traj.v, traj.r))  # d v_in / dr
+        slope = np.interp(rr, traj.r, self._dv_dr)  # d v_in / dr
         n_hat = x[idx] / rr[:, None]
         t_hat = np.column_stack([-n_hat[:, 1], n_hat[:, 0]])
         v = f["velocity"][idx]
