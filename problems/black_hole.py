@@ -476,9 +476,9 @@ class BlackHole(Problem):
             if "total_energy" in child:
                 child["total_energy"] = child["internal_energy"] + 0.5 * np.sum(child["velocity"] ** 2, axis=1)
             halves.append(child)
-        children = ParticleSet(np.concatenate([h["position"] for h in halves]),
-                               np.concatenate([h["velocity"] for h in halves]), 0.0, 0.0)
-        children.fields = {name: np.concatenate([h[name] for h in halves]) for name in f}
+        fields = {name: np.concatenate([h[name] for h in halves]) for name in f}
+        children = ParticleSet(fields["position"], fields["velocity"], fields["mass"], fields["density"])
+        children.fields = fields  # every field the running state has, not only the four above
         parents = np.zeros(len(state), bool)
         parents[idx] = True
         state.keep(~parents)
