@@ -22,9 +22,14 @@ E_i = sum_k (m_k/rho_k) (r_k - r_i) (x) grad_i W_ik, the upwind difference of i 
     q_L = q_i + phi(2 G_i . (r_k - r_i) - Delta, Delta) / 2
     q_R = q_k - phi(2 G_k . (r_k - r_i) - Delta, Delta) / 2
 
-with the minmod or van Leer limiter phi. A linear field has no jump at the midpoint
-(no dissipation in smooth shear); at a discontinuity the upwind difference vanishes
-and the full jump is kept; q_L and q_R lie between q_i and q_k (positive rho, p).
+with the limiter phi(a, b) of the upwind difference a and b = Delta (0 where their signs
+differ): minmod (the smaller in size), van Leer (2 a b / (a + b)) or the monotonized
+central limiter MC (the smallest in size of 2 a, 2 b and (a + b) / 2). A linear field
+has no jump at the midpoint (no dissipation in smooth shear). A curved one keeps a jump
+of order q'' |r_k - r_i|^2 with minmod; MC's phi is then the central (a + b) / 2 =
+G_i . (r_k - r_i), which leaves no jump for a quadratic field, and van Leer's differs
+from it at third order. At a discontinuity the upwind difference vanishes and the full
+jump is kept; q_L and q_R lie between q_i and q_k (positive rho, p).
 A particle whose E_i is near singular (det < DET_MIN) uses zero gradients.
 
 Time step (Monaghan 1997 signal velocity): dt_i = h_i / max_k (c_i + c_k - 3 min(0, w_ik)),
@@ -126,13 +131,20 @@ def solve_transposed(grad, i, d, e00, e01, e02, e10, e11, e12, e20, e21, e22):
                              + b0 * (e01 * e12 - e11 * e02)) / det
 
 
+#: limiter codes of the compiled loops
+LIMITERS = {"minmod": 0, "van-leer": 1, "mc": 2}
+
+
 @numba.njit(cache=True, inline="always")
-def limited(up, delta, van_leer):
-    """phi(up, delta): minmod, or van Leer's harmonic mean 2 up delta / (up + delta); 0 if signs differ."""
+def limited(up, delta, limiter):
+    """phi(up, delta) of the module docstring (``limiter``: a LIMITERS code); 0 if signs differ."""
     if up * delta <= 0.0:
         return 0.0
-    if van_leer:
+    if limiter == 1:
         return 2.0 * up * delta / (up + delta)
+    if limiter == 2:
+        smallest = min(2.0 * abs(up), 2.0 * abs(delta), 0.5 * abs(up + delta))
+        return smallest if delta > 0.0 else -smallest
     return up if abs(up) < abs(delta) else delta
 
 
@@ -148,17 +160,17 @@ def velocity_gradient_along(grad, i, s0, s1, s2, e0, e1, e2, d):
 
 
 @numba.njit(cache=True, inline="always")
-def midpoint_states(q_i, q_k, up_i, up_k, second_order, van_leer):
+def midpoint_states(q_i, q_k, up_i, up_k, second_order, limiter):
     """(q_L, q_R) at the pair midpoint from the increments 2 G . (r_k - r_i) (see the module)."""
     if not second_order:
         return q_i, q_k
     delta = q_k - q_i
-    return (q_i + 0.5 * limited(up_i - delta, delta, van_leer),
-            q_k - 0.5 * limited(up_k - delta, delta, van_leer))
+    return (q_i + 0.5 * limited(up_i - delta, delta, limiter),
+            q_k - 0.5 * limited(up_k - delta, delta, limiter))
 
 
 def pairwise_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box, gamma, grad, second_order,
-                   van_leer, continuity, acc, dU, drho, dt_i):
+                   limiter, continuity, acc, dU, drho, dt_i):
     """Rates of the module docstring; returns the time-step limit for cfl = 1
     (``dt_i``: scratch, inf for the fixed particles)."""
     n, d = x.shape
@@ -187,13 +199,13 @@ def pairwise_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box, gamma, g
                 v_sig = max(v_sig, c[i] + c[k] - 3.0 * min(0.0, u_k - u_i))
                 rho_l, rho_r = midpoint_states(rho[i], rho[k], 2.0 * axis_component(grad, i, RHO, s0, s1, s2),
                                                2.0 * axis_component(grad, k, RHO, s0, s1, s2),
-                                               second_order, van_leer)
+                                               second_order, limiter)
                 p_l, p_r = midpoint_states(p[i], p[k], 2.0 * axis_component(grad, i, P, s0, s1, s2),
                                            2.0 * axis_component(grad, k, P, s0, s1, s2),
-                                           second_order, van_leer)
+                                           second_order, limiter)
                 u_l, u_r = midpoint_states(u_i, u_k, 2.0 * velocity_gradient_along(grad, i, s0, s1, s2, e0, e1, e2, d),
                                            2.0 * velocity_gradient_along(grad, k, s0, s1, s2, e0, e1, e2, d),
-                                           second_order, van_leer)
+                                           second_order, limiter)
                 p_star, u_star = STAR(rho_l, u_l, p_l, rho_r, u_r, p_r, gamma)
                 dw = -DW(r, 0.5 * (h[i] + h[k]))  # grad_i W_ik = dw e (DW < 0 inside the support)
                 f = m[k] * p_star * (1.0 / (rho[i] * rho[i]) + 1.0 / (rho[k] * rho[k])) * dw
@@ -212,7 +224,8 @@ class PairwiseParams(GSPHParams):
     density: Literal["summation", "continuity"] = "summation"
     order: Literal[1, 2] = Field(
         2, description="1: the particles' own states; 2: limited linear reconstruction at the pair midpoint")
-    limiter: Literal["minmod", "van-leer"] = Field("minmod", description="slope limiter of order 2")
+    limiter: Literal["minmod", "van-leer", "mc"] = Field(
+        "minmod", description="slope limiter of order 2 (mc: monotonized central)")
 
 
 class GSPHPairwise(GSPHMethod):
@@ -235,7 +248,7 @@ class GSPHPairwise(GSPHMethod):
         return self.jit.pairwise_rates(
             f["position"], f["velocity"], f["mass"], f["density"], f["pressure"], f["sound_speed"],
             f["smoothing_length"], state.fixed, nb.offsets, nb.indices, self.box, self.gamma, grad,
-            prm.order == 2, prm.limiter == "van-leer", prm.density == "continuity",
+            prm.order == 2, LIMITERS[prm.limiter], prm.density == "continuity",
             state.rates["velocity"], state.rates["total_energy"], self.density_rate(state),
             self.work("dt", (n,)))
 

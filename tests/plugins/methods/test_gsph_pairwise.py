@@ -11,8 +11,8 @@ from framework.particles import ParticleSet
 from tests.plugins.methods.test_gsph_methods import STANDARD, bound_method, linear_flow, rotation, run
 
 PW = {"name": "gsph-pairwise"}
-VARIANTS = [{**PW, "order": 1}, PW, {**PW, "limiter": "van-leer"}]
-IDS = ["order-1", "minmod", "van-leer"]
+VARIANTS = [{**PW, "order": 1}, PW, {**PW, "limiter": "van-leer"}, {**PW, "limiter": "mc"}]
+IDS = ["order-1", "minmod", "van-leer", "mc"]
 
 
 def cloud(dimension, n=160, seed=7):
@@ -87,6 +87,29 @@ def test_second_order_does_not_heat_a_shear_flow(dimension):
         heating[order] = (du - np.sum(state.velocity * acc, axis=1))[interior]
     assert np.max(np.abs(heating[2])) < 1e-12
     assert np.all(heating[1] > 1e-3)
+
+
+def test_central_limiters_do_not_heat_a_curved_shear_flow():
+    """v_x = 10 y^2 on a 2D lattice at uniform rho and p (continuity density): v . e is
+    quadratic along every pair. Minmod keeps a midpoint jump of order q'' s^2, so the
+    Riemann solver heats the pairs (measured 0.07 at y = 2 s); MC reconstructs the
+    quadratic exactly (1e-15) except in the row next to the extremum, where the two
+    differences differ by more than 3x (3.5e-4); van Leer's harmonic mean is in between."""
+    heating = {}
+    for limiter in ("minmod", "van-leer", "mc"):
+        state, _ = linear_flow(np.zeros((2, 2)), n=17)
+        y = state.position[:, 1] - state.position[:, 1].mean()
+        state.velocity[:, 0] = 10.0 * y**2
+        interior = np.all(np.abs(state.position - state.position.mean(axis=0)) < 0.25, axis=1)  # full kernels
+        m = bound_method({**PW, "limiter": limiter, "density": "continuity"}, 2)
+        _, acc, du = rates(m, state)
+        heating[limiter] = np.abs(du - np.sum(state.velocity * acc, axis=1))
+        heating[limiter][~interior] = 0.0
+    away = np.abs(y) > 0.15  # two lattice spacings from the extremum of v_x
+    assert np.max(heating["minmod"][away]) > 0.05
+    assert np.max(heating["mc"][away]) < 1e-12
+    assert np.max(heating["mc"]) < 0.01 * np.max(heating["minmod"])
+    assert np.max(heating["van-leer"]) < 0.5 * np.max(heating["minmod"])
 
 
 @pytest.fixture(scope="module")
