@@ -489,12 +489,12 @@ def shocked_runs():
     import framework
 
     runs = {}
-    for split in (0.0, 1.5):
+    for key, split, limiter in ((0.0, 0.0, "minmod"), (1.5, 1.5, "minmod"), ("mc", 1.5, "mc")):
         cfg = {"problem": {"name": "black-hole", "preset": "fast", "initial": "shocked", "t_end": 300.0,
                            "split_aspect": split},
-               "method": {"name": "gsph-pairwise"}, "run": {"snapshots": 31}}
-        runs[split] = framework.run(cfg, progress=False)
-        assert runs[split].attrs["status"] == "completed", runs[split].attrs["message"]
+               "method": {"name": "gsph-pairwise", "limiter": limiter}, "run": {"snapshots": 31}}
+        runs[key] = framework.run(cfg, progress=False)
+        assert runs[key].attrs["status"] == "completed", runs[key].attrs["message"]
     return runs
 
 
@@ -509,6 +509,29 @@ def test_splitting_holds_the_shock_that_the_unresolved_inner_zone_loses(shocked_
     assert plain["shock_radius_error"] > 0.25
     assert plain["lambda_post_max_deviation"] > 1.8 * split["lambda_post_max_deviation"]
     assert split["mass_flux_max_deviation"] < 0.4 * plain["mass_flux_max_deviation"]
+
+
+def test_mc_limiter_keeps_the_transonic_zone_adiabatic(shocked_runs, analytic):
+    """The post-shock flow is adiabatic: p / Sigma^gamma keeps its analytic post-shock value
+    down to the sonic point. Minmod's midpoint jumps in the curved transonic flow heat it
+    (median over 2.1 < r < 3, t = 200-300, measured +23 %); MC's central reconstruction
+    does not (+0.3 %; van Leer +2.9 %); both hold the shock."""
+    r_ref = np.array([5.0])
+    post = analytic.profile(r_ref)
+    k_exact = float(post.pressure[0] / post.density[0] ** GAMMA)
+    excess = {}
+    for key in (1.5, "mc"):
+        ds = shocked_runs[key]
+        t = ds["time"].values
+        last = t >= t[-1] - (t[-1] - t[0]) / 3
+        x = ds["position"].values[last]
+        r = np.hypot(x[..., 0], x[..., 1])
+        k = ds["pressure"].values[last] / ds["density"].values[last] ** GAMMA
+        zone = (ds["particle_kind"].values[last] == 0) & (r > 2.1) & (r < 3.0)
+        excess[key] = np.median(k[zone]) / k_exact - 1.0
+        assert abs(summary(ds)["shock_radius_error"]) < 0.10, key
+    assert excess[1.5] > 0.12
+    assert abs(excess["mc"]) < 0.05
 
 
 def test_bookkeeping_closes_with_splits(shocked_runs):
