@@ -31,6 +31,7 @@ METHODS = {
     "gsph-method2-eigen": {"name": "gsph-method2", "axes": "eigen"},
     "gsph-method1": {"name": "gsph-method1"},
     "gsph-pairwise": {"name": "gsph-pairwise"},
+    "gsph-pairwise-mc": {"name": "gsph-pairwise", "limiter": "mc"},
     "av-sph": {"name": "av-sph"},
     "av-sph-monaghan": {"name": "av-sph", "energy": "monaghan"},
 }

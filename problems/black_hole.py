@@ -96,6 +96,10 @@ PRESETS = {
     "paper": {"n_azimuth": 128, "t_end": 1500.0, "n_bins": 64, "absorb_from": 0.0, "initial": "shocked",
               "split_aspect": 1.5},
 }
+#: azimuthal wavenumbers of the post-shock asymmetry diagnostic
+AZIMUTHAL_MODES = np.arange(1, 5)
+#: post-shock azimuthal mode amplitude above which the flow no longer counts as axisymmetric
+ASYMMETRY_ONSET = 0.02
 #: radial spacing / azimuthal spacing of the injected lattice at r_b (hexagonal)
 ASPECT = math.sqrt(3.0) / 2.0
 
@@ -287,7 +291,8 @@ class BlackHole(Problem):
                         "angular_momentum_profile", "surface_density_profile", "mass_flux_profile",
                         "bernoulli_profile", "bin_count", "enclosed_mass", "shock_radius",
                         "shock_radius_steepest", "n_injected", "n_absorbed", "n_outflow", "n_split", "n_removed",
-                        "n_fluid", "n_buffer", "n_ghost", "fluid_mass", "injected_mass", "absorbed_mass", "outflow_mass")
+                        "n_fluid", "n_buffer", "n_ghost", "fluid_mass", "injected_mass", "absorbed_mass", "outflow_mass",
+                        "azimuthal_mode_amplitude")
 
     def __init__(self, params=None):
         super().__init__(params)
@@ -643,6 +648,7 @@ class BlackHole(Problem):
         r_shock = measure_shock_radius(centres, mach_p, self.inflow.solution.inner_sonic)
         r_steep = steepest_jump_radius(centres, mach_p)
         n_fluid = int(fluid.sum())
+        modes = self.azimuthal_modes(x[fluid], m[fluid], r[fluid])
         n_removed = self.counters["n_absorbed"] + self.counters["n_outflow"] + self.counters["n_split"]
         one, length, vel = {"units": "1"}, {"units": "code length"}, {"units": "code velocity"}
         mass_u = {"units": "code mass"}
@@ -681,6 +687,9 @@ class BlackHole(Problem):
             "n_split": scalar(self.counters["n_split"], one, "particles split in two so far"),
             "n_removed": scalar(n_removed, one, "particles removed so far (absorbed + outflow + split)"),
             "fluid_mass": scalar(float(m[fluid].sum()), mass_u, "fluid mass in the domain"),
+            "azimuthal_mode_amplitude": (("azimuthal_mode",), modes, {
+                "units": "1", "long_name": "|sum m exp(i k theta)| / sum m over the fluid between the "
+                "analytic inner sonic point and shock (0: axisymmetric)"}),
         }
         for name, long in (("injected_mass", "mass that became fluid so far"),
                            ("absorbed_mass", "mass removed inside r_absorb so far"),
@@ -688,6 +697,19 @@ class BlackHole(Problem):
             out[name] = scalar(self.masses[name], mass_u, long)
         del vel
         return out
+
+    def azimuthal_modes(self, x, m, r) -> np.ndarray:
+        """A_k = |sum m_j exp(i k theta_j)| / sum m_j, k = 1..4, over the particles between the
+        analytic inner sonic point and shock radius (r_absorb..r_b without a shock): 0 for an
+        axisymmetric post-shock flow, of order 1/sqrt(N) for a random one."""
+        sol, prm = self.inflow.solution, self.params
+        lo, hi = (sol.inner_sonic, sol.shock_radius) if sol.has_shock else (prm.r_absorb, prm.r_inject)
+        zone = (r > lo) & (r < hi)
+        theta = np.arctan2(x[zone, 1], x[zone, 0])
+        total = m[zone].sum()
+        if total == 0.0:
+            return np.full(AZIMUTHAL_MODES.size, np.nan)
+        return np.abs(np.exp(1j * AZIMUTHAL_MODES[:, None] * theta[None, :]) @ m[zone]) / total
 
     def static_variables(self):
         if self._static is None:
@@ -730,6 +752,8 @@ class BlackHole(Problem):
             "ring_period": scalar(inflow.period, {"units": "code time"}, "time between injected rings T"),
             "particle_mass": scalar(inflow.particle_mass, {"units": "code mass"},
                                     "mass of an injected particle (a split halves it)"),
+            "azimuthal_mode": (("azimuthal_mode",), AZIMUTHAL_MODES, {"units": "1",
+                               "long_name": "azimuthal wavenumber k of azimuthal_mode_amplitude"}),
             "split_radius": (("split_generation",), self.split_radii, {
                 **length, "long_name": "particles of generation g (mass m / 2^g) split inside split_radius[g]"}),
         }
@@ -762,10 +786,22 @@ def steepest_jump_radius(centres, mach) -> float:
     return float(0.5 * (rc[i] + rc[i + 1])) if mc[i + 1] > mc[i] else math.nan
 
 
-def summary(ds, fraction: float = 1.0 / 3.0) -> dict[str, float]:
+def axisymmetric_until(ds, threshold: float = ASYMMETRY_ONSET) -> float:
+    """Time of the first snapshot whose post-shock azimuthal mode amplitude (largest k)
+    exceeds ``threshold``: where the flow stops being the axisymmetric analytic one
+    (NaN if it never does, or without the diagnostic)."""
+    if "azimuthal_mode_amplitude" not in ds:
+        return math.nan
+    largest = np.nanmax(ds["azimuthal_mode_amplitude"].values, axis=1)
+    above = np.nonzero(largest > threshold)[0]
+    return float(ds["time"].values[above[0]]) if above.size else math.nan
+
+
+def summary(ds, fraction: float = 1.0 / 3.0, until: float | None = None) -> dict[str, float]:
     """The acceptance numbers of issue 7 from a black-hole run's Dataset.
 
-    Over the snapshots in the last ``fraction`` of the run (the "steady state"):
+    Over the snapshots in the last ``fraction`` of the run (the "steady state"), or of
+    its part up to time ``until`` (e.g. :func:`axisymmetric_until`):
     shock radius mean, standard deviation, min and max and its relative error
     against the analytic radius; the time-averaged post-shock angular momentum
     (bins with r_absorb < r < 0.9 r_s,measured) as the largest and the mean
@@ -776,10 +812,12 @@ def summary(ds, fraction: float = 1.0 / 3.0) -> dict[str, float]:
     (max - min) / mean, and the binned 2 pi r <Sigma v> (time averaged) in the
     post-shock region likewise; the fluid mass drift over the interval;
     the bookkeeping residual max |n_injected - n_removed - n_fluid| over all
-    snapshots.
+    snapshots; the largest post-shock azimuthal mode amplitude in the window and the
+    run's ``axisymmetric_until``.
     """
     t = ds["time"].values
-    last = t >= t[-1] - fraction * (t[-1] - t[0])
+    end = t[-1] if until is None else until
+    last = (t >= end - fraction * (end - t[0])) & (t <= end)
     if last.sum() < 2:
         raise ValueError("need at least two snapshots in the averaging window")
     lam0 = float(np.nanmean(ds["analytic_angular_momentum"].values))
@@ -793,7 +831,7 @@ def summary(ds, fraction: float = 1.0 / 3.0) -> dict[str, float]:
 
 
 def _summary(ds, t, last, lam0, r_exact, rs) -> dict[str, float]:
-    out = {"window_start": float(t[last][0]), "window_end": float(t[-1]), "window_snapshots": int(last.sum()),
+    out = {"window_start": float(t[last][0]), "window_end": float(t[last][-1]), "window_snapshots": int(last.sum()),
            "analytic_shock_radius": r_exact,
            "shock_radius_mean": float(np.nanmean(rs)), "shock_radius_std": float(np.nanstd(rs)),
            "shock_radius_min": float(np.nanmin(rs)) if np.isfinite(rs).any() else math.nan,
@@ -838,6 +876,9 @@ def _summary(ds, t, last, lam0, r_exact, rs) -> dict[str, float]:
     resid = ds["n_injected"].values - ds["n_removed"].values - ds["n_fluid"].values
     out["bookkeeping_residual"] = float(np.max(np.abs(resid)))
     out["particles_final"] = int(ds["n_fluid"].values[-1])
+    if "azimuthal_mode_amplitude" in ds:
+        out["asymmetry_max"] = float(np.nanmax(ds["azimuthal_mode_amplitude"].values[last]))
+    out["axisymmetric_until"] = axisymmetric_until(ds)
     return out
 
 

@@ -152,10 +152,22 @@ def plot_profiles(runs, path=None, fraction: float = 1.0 / 3.0, particles: bool 
 
 def plot_shock_radius(runs, path=None, fraction: float = 1.0 / 3.0):
     """Measured shock radius against time, with the analytic radius +-10 % and the
-    averaging window (the last ``fraction`` of the run) shaded."""
+    averaging window (the last ``fraction`` of the run) shaded; below it, where the runs
+    have it, the largest post-shock azimuthal mode amplitude (log scale)."""
     plt = _pyplot()
     runs = _runs(runs)
-    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+    modes = [label for label, ds in runs.items() if "azimuthal_mode_amplitude" in ds]
+    if modes:
+        fig, (ax, low) = plt.subplots(2, 1, figsize=(7, 6), sharex=True, constrained_layout=True,
+                                      gridspec_kw={"height_ratios": (2, 1)})
+        for label in modes:
+            ds = runs[label]
+            low.semilogy(ds["time"].values, np.nanmax(ds["azimuthal_mode_amplitude"].values, axis=1),
+                         "o-", ms=2.5, label=label)
+        low.set_ylabel("max_k A_k (k = 1-4)")
+        low.set_xlabel("t [r_g / c]")
+    else:
+        fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
     first = next(iter(runs.values()))
     r_s = float(first["analytic_shock_radius"])
     ax.axhspan(0.9 * r_s, 1.1 * r_s, color="0.88", label="analytic +-10 %")
@@ -165,7 +177,8 @@ def plot_shock_radius(runs, path=None, fraction: float = 1.0 / 3.0):
         ax.plot(t, ds["shock_radius"].values, "o-", ms=2.5, label=label)
         window = averaging_window(ds, fraction)
         ax.axvspan(t[window[0]], t[-1], color="tab:blue", alpha=0.05)
-    ax.set_xlabel("t [r_g / c]")
+    if not modes:
+        ax.set_xlabel("t [r_g / c]")
     ax.set_ylabel("shock radius [r_g]")
     top = max([3 * r_s] + [float(np.nanmax(ds["shock_radius"].values)) for ds in runs.values()
                            if np.isfinite(ds["shock_radius"].values).any()])

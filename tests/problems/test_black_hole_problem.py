@@ -328,6 +328,24 @@ def test_shock_radius_estimators_on_a_known_profile():
     assert math.isnan(measure_shock_radius(r, edge_noise, r_min=2.2198))
 
 
+def test_azimuthal_modes_measure_the_post_shock_asymmetry(analytic):
+    """A_k = |sum m exp(i k theta)| / sum m between the inner sonic point and the shock:
+    0 for an axisymmetric ring, eps / 2 for masses m (1 + eps cos k theta); particles
+    outside the post-shock zone do not count."""
+    problem = make()
+    theta = np.linspace(0.0, 2.0 * np.pi, 96, endpoint=False)
+    ring = np.stack([8.0 * np.cos(theta), 8.0 * np.sin(theta)], axis=1)
+    outside = np.array([[30.0, 0.0], [0.0, 1.5]])  # pre-shock, and inside the sonic point
+    x = np.concatenate([ring, outside])
+    for k, eps in ((1, 0.01), (3, 0.2)):
+        m = np.concatenate([1.0 + eps * np.cos(k * theta + 0.3), [50.0, 50.0]])
+        amplitude = problem.azimuthal_modes(x, m, radius(x))
+        expected = np.zeros(4)
+        expected[k - 1] = eps / 2
+        assert np.allclose(amplitude, expected, atol=1e-14)
+    assert analytic.inner_sonic < 8.0 < analytic.shock_radius < 30.0
+
+
 # ----------------------------------------------------------------------------- runs
 FAST_T_END = 500.0  # the fast preset's
 
@@ -367,6 +385,12 @@ def test_run_output_schema(steady_run):
                  "analytic_angular_momentum", "analytic_shock_radius"):
         assert ds[name].attrs["units"] and ds[name].attrs["long_name"], name
     assert float(ds["analytic_shock_radius"]) == pytest.approx(14.6804, abs=1e-3)
+    assert ds["azimuthal_mode_amplitude"].dims == ("time", "azimuthal_mode")
+    assert list(ds["azimuthal_mode"].values) == [1, 2, 3, 4]
+    # the lattice and the set-up are symmetric under rotation by 2 pi / N, Method 2's
+    # Cartesian axes only under rotation by pi / 2: k = 1-3 stay at round-off, k = 4 grows
+    amplitude = ds["azimuthal_mode_amplitude"].values
+    assert np.nanmax(amplitude[:, :3]) < 1e-12 and np.nanmax(amplitude[:, 3]) > 1e-3
 
 
 def test_bookkeeping_injected_minus_removed_is_active(steady_run):
@@ -532,6 +556,19 @@ def test_mc_limiter_keeps_the_transonic_zone_adiabatic(shocked_runs, analytic):
         assert abs(summary(ds)["shock_radius_error"]) < 0.10, key
     assert excess[1.5] > 0.12
     assert abs(excess["mc"]) < 0.05
+
+
+def test_pairwise_runs_keep_the_lattice_symmetry_and_windows_end_where_asked(shocked_runs):
+    """gsph-pairwise is rotation invariant and the splitting acts on radii only, so the
+    N-fold symmetric start stays symmetric to round-off (grown from 1e-17; docs/black_hole.md:
+    it breaks at t ~ 600 at N = 120-136). Without splitting the unresolved inner zone breaks
+    it before t = 300 (measured A = 0.024). summary(until=) windows the run."""
+    for key in (1.5, "mc"):
+        s = summary(shocked_runs[key])
+        assert s["asymmetry_max"] < 1e-6 and math.isnan(s["axisymmetric_until"]), key
+    assert summary(shocked_runs[0.0])["asymmetry_max"] > 1e-3
+    early = summary(shocked_runs["mc"], until=150.0)
+    assert early["window_end"] == 150.0 and early["window_start"] == pytest.approx(100.0)
 
 
 def test_bookkeeping_closes_with_splits(shocked_runs):
