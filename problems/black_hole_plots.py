@@ -156,6 +156,7 @@ def plot_shock_radius(runs, path=None, fraction: float = 1.0 / 3.0):
     have it, the largest post-shock azimuthal mode amplitude (log scale)."""
     plt = _pyplot()
     runs = _runs(runs)
+    colour = {label: f"C{i}" for i, label in enumerate(runs)}
     modes = [label for label, ds in runs.items() if "azimuthal_mode_amplitude" in ds]
     if modes:
         fig, (ax, low) = plt.subplots(2, 1, figsize=(7, 6), sharex=True, constrained_layout=True,
@@ -163,7 +164,7 @@ def plot_shock_radius(runs, path=None, fraction: float = 1.0 / 3.0):
         for label in modes:
             ds = runs[label]
             low.semilogy(ds["time"].values, np.nanmax(ds["azimuthal_mode_amplitude"].values, axis=1),
-                         "o-", ms=2.5, label=label)
+                         "o-", ms=2.5, color=colour[label], label=label)
         low.set_ylabel("max_k A_k (k = 1-4)")
         low.set_xlabel("t [r_g / c]")
     else:
@@ -174,7 +175,7 @@ def plot_shock_radius(runs, path=None, fraction: float = 1.0 / 3.0):
     ax.axhline(r_s, color="k", lw=1, label=f"analytic r_s = {r_s:.2f}")
     for label, ds in runs.items():
         t = ds["time"].values
-        ax.plot(t, ds["shock_radius"].values, "o-", ms=2.5, label=label)
+        ax.plot(t, ds["shock_radius"].values, "o-", ms=2.5, color=colour[label], label=label)
         window = averaging_window(ds, fraction)
         ax.axvspan(t[window[0]], t[-1], color="tab:blue", alpha=0.05)
     if not modes:
