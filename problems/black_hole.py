@@ -65,7 +65,8 @@ and ``shock_radius_steepest`` (largest rise of M between adjacent bins); the
 bookkeeping counters ``n_injected`` (every particle that became fluid, the
 initial fill included), ``n_absorbed``, ``n_outflow``, ``n_removed``, ``n_fluid``,
 ``n_buffer`` and the masses ``fluid_mass``, ``injected_mass``, ``absorbed_mass``,
-``outflow_mass``, ``n_ghost``; per particle ``particle_kind`` (0 fluid, 1 buffer,
+``outflow_mass``, ``n_ghost``; ``azimuthal_mode_amplitude`` (A_k, k = 1-4, of the
+post-shock mass: 0 while the flow is axisymmetric); per particle ``particle_kind`` (0 fluid, 1 buffer,
 2 ghost), ``radial_mach`` and
 ``specific_angular_momentum``.  ``static_variables`` stores the analytic curves
 (``analytic_*`` on ``analytic_radius``) and the analytic scalars.
