@@ -5,7 +5,7 @@ Dataset, prints the acceptance numbers of issue 7 (``problems.black_hole.summary
 with wall time, particle count and steps, and draws the figures into ``docs/``::
 
     python -m bench.black_hole_paper [--methods gsph-method2,av-sph] [--n-azimuth 256]
-                                     [--t-end 3000] [--kernel wendland-c2 --eta 2.0]
+                                     [--t-end 3000] [--sectors 8] [--kernel wendland-c2 --eta 2.0]
                                      [--out out/black_hole] [--figures docs]
 
 Each method runs in its own process (``--workers``, default 1: the machine is shared),
@@ -44,6 +44,8 @@ def config(label: str, args) -> dict:
         problem["n_azimuth"] = args.n_azimuth
     if args.t_end:
         problem["t_end"] = args.t_end
+    if args.sectors > 1:
+        problem["sectors"] = args.sectors
     cfg = {"problem": problem, "method": dict(METHODS[label]),
            "integrator": {"name": args.integrator}, "run": {"snapshots": args.snapshots, "cfl": args.cfl}}
     if args.floor:
@@ -120,6 +122,8 @@ def main(argv=None) -> int:
     parser.add_argument("--methods", default=",".join(METHODS), help=f"comma-separated, from {', '.join(METHODS)}")
     parser.add_argument("--n-azimuth", type=int, default=None, help="particles per ring (default: the preset's)")
     parser.add_argument("--t-end", type=float, default=None, help="end time (default: the preset's)")
+    parser.add_argument("--sectors", type=int, default=1,
+                        help="simulate one sector of 2 pi / sectors (rotational-periodic; default: the full disc)")
     parser.add_argument("--initial", default="shocked", choices=("shocked", "pre-shock", "empty"))
     parser.add_argument("--integrator", default="predictor-corrector")
     parser.add_argument("--cfl", type=float, default=0.3)

@@ -261,7 +261,8 @@ class Problem(Component):
         """Add body forces to ``state.rates`` (only problems that declare them)."""
 
     def after_step(self, state: "ParticleSet", t: float) -> bool:
-        """Inject or remove particles; return True if the particle set changed."""
+        """Inject, remove or move particles; return True if it did (the scheduler then
+        refreshes neighbours and densities before the next rates)."""
         return False
 
     def exact(self, t: float, positions: np.ndarray) -> dict[str, np.ndarray] | None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 #: field name -> (per-particle shape: "scalar" | "vector", dtype, units, long_name)
@@ -23,6 +25,8 @@ class ParticleSet:
 
     ``fixed`` marks boundary particles that keep their state (their rates are zeroed).
     ``rates[name]`` holds d(name)/dt for the evolved fields.
+    ``images`` (set by a problem, cleared when particles are added or removed): boundary
+    particles that are rotated copies of others, refreshed by :meth:`sync_images`.
     """
 
     def __init__(self, position, velocity, mass, density, *, pressure=None,
@@ -46,6 +50,7 @@ class ParticleSet:
         self.fixed = np.zeros(n, bool) if fixed is None else np.asarray(fixed, bool).copy()
         self.rates: dict[str, np.ndarray] = {}
         self.next_id = int(self.ids.max()) + 1 if n else 0
+        self.images: Images | None = None
 
     def __len__(self) -> int:
         return self.fields["position"].shape[0]
@@ -77,6 +82,7 @@ class ParticleSet:
         for name in self.fields:
             self.fields[name] = self.fields[name][order]
         self.ids, self.fixed = self.ids[order], self.fixed[order]
+        self.images = None
         for name in self.rates:
             self.rates[name] = self.fields["velocity"] if name == "position" else self.rates[name][order]
 
@@ -86,6 +92,7 @@ class ParticleSet:
             self.fields[name] = np.ascontiguousarray(self.fields[name][mask])
         self.ids, self.fixed = self.ids[mask], self.fixed[mask]
         self.rates = {}
+        self.images = None
 
     def append(self, other: "ParticleSet") -> None:
         """Add particles (sources); they get fresh ids."""
@@ -96,3 +103,33 @@ class ParticleSet:
         self.fixed = np.concatenate([self.fixed, other.fixed])
         self.next_id += n_new
         self.rates = {}
+        self.images = None
+
+    def sync_images(self, names) -> None:
+        """Copy the named fields from each image's source: scalars as they are, vectors
+        rotated about the z axis (a rotational-periodic boundary is exact to round-off)."""
+        im = self.images
+        if im is None:
+            return
+        for name in names:
+            a = self.fields.get(name)
+            if a is None:
+                continue
+            if a.ndim == 1:
+                a[im.target] = a[im.source]
+            else:
+                a[im.target] = a[im.source]
+                x, y = a[im.source, 0], a[im.source, 1]
+                a[im.target, 0] = im.cos * x - im.sin * y
+                a[im.target, 1] = im.sin * x + im.cos * y
+
+
+@dataclass
+class Images:
+    """Boundary particles ``target`` (storage indices) that copy ``source``, rotated by
+    the angle whose cosine and sine are ``cos``, ``sin``."""
+
+    target: np.ndarray
+    source: np.ndarray
+    cos: np.ndarray
+    sin: np.ndarray

@@ -47,6 +47,14 @@ so the output shows arrivals and removals as NaN where a particle is absent.
 Before ``absorb_from`` (default 0) r_absorb is a reflecting wall instead: gas piles
 up and a shock forms and moves out, a start-up for runs from the shock-free state.
 
+One sector (``sectors`` = n > 1): only 0 <= theta < 2 pi / n is simulated (N / n particles
+per ring); fluid leaving it through one edge re-enters through the other, rotated, and
+every particle within ``IMAGE_REACH`` smoothing lengths of the sector after a rotation by
+a multiple of 2 pi / n has a fixed image there (``ParticleSet.images``, refreshed by the
+method at every stage).  For a rotation-invariant method this is the full disc to
+round-off, without the azimuthal modes that are not multiples of n.  Masses and fluxes
+in the output are the full disc's.
+
 Initial state (``initial``): ``"pre-shock"`` fills r_absorb < r <= r_b with the
 supersonic analytic inflow (the shock-free branch, itself a steady solution),
 ``"shocked"`` with the analytic shocked solution (rings placed along its
@@ -67,7 +75,7 @@ initial fill included), ``n_absorbed``, ``n_outflow``, ``n_removed``, ``n_fluid`
 ``n_buffer`` and the masses ``fluid_mass``, ``injected_mass``, ``absorbed_mass``,
 ``outflow_mass``, ``n_ghost``; ``azimuthal_mode_amplitude`` (A_k, k = 1-4, of the
 post-shock mass: 0 while the flow is axisymmetric); per particle ``particle_kind`` (0 fluid, 1 buffer,
-2 ghost), ``radial_mach`` and
+2 ghost, 3 sector image), ``radial_mach`` and
 ``specific_angular_momentum``.  ``static_variables`` stores the analytic curves
 (``analytic_*`` on ``analytic_radius``) and the analytic scalars.
 :func:`summary` turns a run into the acceptance numbers of issue 7.
@@ -88,7 +96,7 @@ from pydantic import Field, model_validator
 
 from framework.components import Params, Problem
 from framework.hookspecs import hookimpl
-from framework.particles import ParticleSet
+from framework.particles import Images, ParticleSet
 
 #: preset -> defaults of the fields left unset
 PRESETS = {
@@ -103,6 +111,10 @@ AZIMUTHAL_MODES = np.arange(1, 5)
 ASYMMETRY_ONSET = 0.02
 #: radial spacing / azimuthal spacing of the injected lattice at r_b (hexagonal)
 ASPECT = math.sqrt(3.0) / 2.0
+#: a particle has rotated images where they lie within this many of its smoothing lengths of
+#: the sector: two kernel supports (2 h each) and a margin, so that the images next to the
+#: sector have full neighbourhoods of their own (their gradients are exact)
+IMAGE_REACH = 5.0
 
 
 class BlackHoleParams(Params):
@@ -127,6 +139,9 @@ class BlackHoleParams(Params):
     split_aspect: float | None = Field(None, ge=0, description="post-shock fluid particles split radially in "
                                        "two where the analytic ring lattice is more than this many times "
                                        "longer radially than azimuthally (0: never; default: the preset's)")
+    sectors: int = Field(1, ge=1, description="simulate one sector of angle 2 pi / sectors with "
+                         "rotational-periodic images at its two edges (1: the full disc); suppresses "
+                         "azimuthal modes that are not multiples of sectors")
     n_bins: int | None = Field(None, ge=4, description="radial bins of the diagnostics")
     t_end: float | None = Field(None, gt=0, description="end time (default: the preset's)")
 
@@ -135,6 +150,8 @@ class BlackHoleParams(Params):
         for key, value in PRESETS[self.preset].items():
             if getattr(self, key) is None:
                 object.__setattr__(self, key, value)
+        if self.n_azimuth % self.sectors:
+            raise ValueError(f"n_azimuth = {self.n_azimuth} must be a multiple of sectors = {self.sectors}")
         if not self.r_absorb < self.r_inject:
             raise ValueError(f"r_absorb = {self.r_absorb} must be smaller than r_inject = {self.r_inject}")
         return self
@@ -185,6 +202,8 @@ class _Inflow:
         self.solution = sol
         self.gamma, self.lam = prm.gamma, prm.angular_momentum
         self.r_b, self.n, self.r_absorb = prm.r_inject, prm.n_azimuth, prm.r_absorb
+        self.per_ring = prm.n_azimuth // prm.sectors  # particles of a ring inside the sector
+        self.sector = 2.0 * math.pi / prm.sectors
         if not prm.r_absorb < sol.inner_sonic:
             raise ValueError(f"r_absorb = {prm.r_absorb} must lie inside the inner sonic point "
                              f"{sol.inner_sonic:.4g} (the flow must leave supersonically)")
@@ -251,11 +270,15 @@ class _Inflow:
         return position, velocity, sigma, pressure, e
 
     def ring(self, j: int, t: float, trajectory=None):
-        """Ring j (crossing r_b at t_j = j T) at time t: r, theta of its n particles."""
+        """Ring j (crossing r_b at t_j = j T) at time t: r, theta of its particles in the sector."""
         traj = trajectory or self.trajectory
         r = float(traj.radius_at(j * self.period - t))
-        theta = (2.0 * math.pi / self.n) * (np.arange(self.n) + 0.5 * (j % 2)) - float(traj.angle_at(r))
-        return np.full(self.n, r), theta
+        return np.full(self.per_ring, r), self.azimuth(np.arange(self.per_ring), j, r, traj)
+
+    def azimuth(self, k, j, r, trajectory=None):
+        """Azimuth in [0, sector) of particle k of ring j at radius r."""
+        theta = (2.0 * math.pi / self.n) * (k + 0.5 * (j % 2)) - (trajectory or self.trajectory).angle_at(r)
+        return np.mod(theta, self.sector)
 
 
 class _Merged(_Trajectory):
@@ -312,6 +335,8 @@ class BlackHole(Problem):
         # sink ghosts: id, radius, azimuth, inward speed, angular momentum, radius of removal
         self._ghosts = {k: np.zeros(0, np.int64 if k == "id" else float)
                         for k in ("id", "r", "theta", "v_in", "lam", "r_end")}
+        # rotated images at the sector edges: id and key = source id * sectors + shift
+        self._images = {"id": np.zeros(0, np.int64), "key": np.zeros(0, np.int64)}
         self._t_prev = 0.0
 
     @property
@@ -353,11 +378,12 @@ class BlackHole(Problem):
         state.ids[:] = np.arange(len(state))
         state.require("total_energy")
         state.total_energy[:] = state.internal_energy + 0.5 * np.sum(state.velocity**2, axis=1)
-        n_fluid = len(fluid) * inflow.n
+        n_fluid = len(fluid) * inflow.per_ring
         self.counters["n_injected"] = n_fluid
         self.masses["injected_mass"] = n_fluid * inflow.particle_mass
-        self._rings = [(j, n_fluid + k * inflow.n) for k, j in enumerate(buffer)]
+        self._rings = [(j, n_fluid + k * inflow.per_ring) for k, j in enumerate(buffer)]
         self._next_ring = prm.buffer_rings + 1
+        self._update_images(state)
         return state
 
     # ---------------------------------------------------------------- physics
@@ -380,6 +406,8 @@ class BlackHole(Problem):
         if self._ghosts["id"].size and self._move_ghosts(state, t):
             changed = True
         self._t_prev = t
+        if self._wrap(state):
+            changed = True
         x = state.fields["position"]
         r = np.sqrt(np.einsum("ij,ij->i", x, x))
         fluid = ~state.fixed
@@ -407,7 +435,7 @@ class BlackHole(Problem):
         if crossed:
             ids = state.ids
             for j, i0 in crossed:
-                turn = (ids >= i0) & (ids < i0 + inflow.n)
+                turn = (ids >= i0) & (ids < i0 + inflow.per_ring)
                 state.fixed[turn] = False
                 self.counters["n_injected"] += int(turn.sum())
                 self.masses["injected_mass"] += float(state.fields["mass"][turn].sum())
@@ -423,10 +451,11 @@ class BlackHole(Problem):
             self._complete_fields(ring_set, state)
             first = state.next_id
             state.append(ring_set)
-            self._rings += [(j, first + k * inflow.n) for k, j in enumerate(new)]
+            self._rings += [(j, first + k * inflow.per_ring) for k, j in enumerate(new)]
             self._place_buffer(state, t)
             changed = True
-        return changed
+        self._update_images(state)
+        return True  # the buffer moved: the neighbour list must follow (and images are exact)
 
     @property
     def split_radii(self) -> np.ndarray:
@@ -505,6 +534,7 @@ class BlackHole(Problem):
         floor = 1.0 + 0.1 * (self.params.r_absorb - 1.0)
         new = {"id": state.ids[absorbed], "r": rr, "theta": np.arctan2(x[:, 1], x[:, 0]), "v_in": v_in,
                "lam": lam, "r_end": np.maximum(self.params.r_absorb - self.params.sink_layer * h, floor)}
+        new["theta"] = np.mod(new["theta"], self.inflow.sector)
         self._ghosts = {k: np.concatenate([self._ghosts[k], new[k]]) for k in self._ghosts}
         state.fixed[absorbed] = True
 
@@ -514,7 +544,7 @@ class BlackHole(Problem):
         g, f = self._ghosts, state.fields
         dt = t - self._t_prev
         g["r"] = g["r"] - g["v_in"] * dt
-        g["theta"] = g["theta"] + g["lam"] / np.maximum(g["r"], 1.0) ** 2 * dt
+        g["theta"] = np.mod(g["theta"] + g["lam"] / np.maximum(g["r"], 1.0) ** 2 * dt, self.inflow.sector)
         done = g["r"] < g["r_end"]
         if done.any():
             state.keep(~np.isin(state.ids, g["id"][done]))
@@ -553,13 +583,11 @@ class BlackHole(Problem):
         starts, js = starts[order], js[order]
         ids = state.ids[sel]
         ring = np.searchsorted(starts, ids, side="right") - 1
-        ok = (ring >= 0) & (ids - starts[np.maximum(ring, 0)] < inflow.n)
+        ok = (ring >= 0) & (ids - starts[np.maximum(ring, 0)] < inflow.per_ring)
         sel, ids, ring = sel[ok], ids[ok], ring[ok]
         j = js[ring]
-        k = ids - starts[ring]
         r = inflow.trajectory.radius_at(j * inflow.period - t)
-        theta = (2.0 * math.pi / inflow.n) * (k + 0.5 * (j % 2)) - inflow.trajectory.angle_at(r)
-        x, v, sigma, p, e = inflow.state(r, theta)
+        x, v, sigma, p, e = inflow.state(r, inflow.azimuth(ids - starts[ring], j, r))
         if self._eta is None and "smoothing_length" in f:  # the method's h = eta (m/rho)^(1/2)
             h0 = f["smoothing_length"][sel]
             self._eta = float(np.median(h0 / np.sqrt(f["mass"][sel] / f["density"][sel]))) if h0.size else 1.2
@@ -575,6 +603,70 @@ class BlackHole(Problem):
         if "smoothing_length" in f:
             f["smoothing_length"][sel] = self._eta * np.sqrt(f["mass"][sel] / sigma)
 
+    # ---------------------------------------------------------------- sector images
+    def _wrap(self, state) -> bool:
+        """Fluid particles that left the sector [0, 2 pi / sectors) re-enter it rotated."""
+        if self.params.sectors == 1:
+            return False
+        f, sector = state.fields, self.inflow.sector
+        x = f["position"]
+        theta = np.mod(np.arctan2(x[:, 1], x[:, 0]), 2.0 * math.pi)
+        out = np.nonzero(~state.fixed & (theta >= sector))[0]
+        if out.size == 0:
+            return False
+        angle = -np.floor(theta[out] / sector) * sector
+        cos, sin = np.cos(angle), np.sin(angle)
+        for name in ("position", "velocity"):
+            a = f[name][out]
+            f[name][out, 0] = cos * a[:, 0] - sin * a[:, 1]
+            f[name][out, 1] = sin * a[:, 0] + cos * a[:, 1]
+        return True
+
+    def _update_images(self, state) -> bool:
+        """Rotated copies (by multiples of the sector angle) of every particle that comes
+        within ``IMAGE_REACH`` smoothing lengths of the sector from outside it: fixed
+        particles the method refreshes from their source (``ParticleSet.sync_images``), so
+        the sector's edges are rotational-periodic. Images that are still needed keep their
+        ids. Returns True if images were added or removed."""
+        n = self.params.sectors
+        if n == 1:
+            return False
+        f, sector = state.fields, self.inflow.sector
+        img = self._images
+        src = np.nonzero(~np.isin(state.ids, img["id"]))[0]
+        x = f["position"][src]
+        r = np.hypot(x[:, 0], x[:, 1])
+        theta = np.mod(np.arctan2(x[:, 1], x[:, 0]), 2.0 * math.pi)
+        h = f["smoothing_length"][src] if "smoothing_length" in f else 1.5 * np.sqrt(f["mass"][src] / f["density"][src])
+        shift = np.arange(1, n)
+        phi = theta[:, None] + shift[None, :] * sector  # image azimuth, outside the sector
+        gap = np.minimum(phi - sector, 2.0 * math.pi - phi)  # angle to the nearer sector edge
+        dist = np.where(gap < 0.5 * math.pi, r[:, None] * np.sin(np.maximum(gap, 0.0)), r[:, None])
+        i_src, i_shift = np.nonzero(dist < IMAGE_REACH * h[:, None])
+        keys = state.ids[src[i_src]] * n + shift[i_shift]
+        still = np.isin(img["key"], keys)
+        new = ~np.isin(keys, img["key"])
+        changed = bool(new.any() or not still.all())
+        if not still.all():
+            state.keep(~np.isin(state.ids, img["id"][~still]))
+            img = {k: v[still] for k, v in img.items()}
+        if new.any():
+            rows = np.searchsorted(state.ids, keys[new] // n)
+            fields = {name: arr[rows].copy() for name, arr in state.fields.items()}
+            copies = ParticleSet(fields["position"], fields["velocity"], fields["mass"], fields["density"],
+                                 fixed=np.ones(rows.size, bool))
+            copies.fields = fields
+            first = state.next_id
+            state.append(copies)
+            img = {"id": np.concatenate([img["id"], first + np.arange(rows.size)]),
+                   "key": np.concatenate([img["key"], keys[new]])}
+        self._images = img
+        angle = (img["key"] % n) * sector
+        state.images = Images(np.searchsorted(state.ids, img["id"]), np.searchsorted(state.ids, img["key"] // n),
+                              np.cos(angle), np.sin(angle))
+        state.sync_images(list(state.fields))
+        return changed
+
     @staticmethod
     def _complete_fields(new: ParticleSet, state: ParticleSet) -> None:
         """Give the new particles every field the running state has (zeros if unknown)."""
@@ -589,6 +681,9 @@ class BlackHole(Problem):
     def _rebuild_rings(self, state, t):
         """Recover the buffer rings (and approximately the counters) from a resumed state."""
         inflow = self.inflow
+        if self.params.sectors > 1:  # the saved images (outside the sector) are made anew
+            x = state.fields["position"]
+            state.keep(~(state.fixed & (np.mod(np.arctan2(x[:, 1], x[:, 0]), 2.0 * math.pi) >= inflow.sector)))
         x_all = state.fields["position"]
         r_all = np.hypot(x_all[:, 0], x_all[:, 1])
         inner = np.nonzero(state.fixed & (r_all < self.params.r_absorb))[0]
@@ -628,13 +723,15 @@ class BlackHole(Problem):
         fluid = ~state.fixed
         kind = np.where(fluid, 0.0, 1.0)
         kind[np.isin(state.ids, self._ghosts["id"])] = 2.0
+        kind[np.isin(state.ids, self._images["id"])] = 3.0
+        disc = float(self.params.sectors)  # masses and fluxes of the sector -> the full disc
         edges = self.bin_edges()
         nb = edges.size - 1
         k = np.searchsorted(edges, r, side="right") - 1
         inside = fluid & (k >= 0) & (k < nb)
         kk = k[inside]
         count = np.bincount(kk, minlength=nb).astype(float)
-        mass = np.bincount(kk, weights=m[inside], minlength=nb)
+        mass = disc * np.bincount(kk, weights=m[inside], minlength=nb)
 
         def mean(values):
             with np.errstate(invalid="ignore", divide="ignore"):
@@ -643,7 +740,7 @@ class BlackHole(Problem):
         centres = np.sqrt(edges[1:] * edges[:-1])
         mach_p = mean(mach)
         sigma_p = np.where(count > 0, mass / (np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)), np.nan)
-        flux_p = np.where(count > 0, np.bincount(kk, weights=(m * v_in)[inside], minlength=nb)
+        flux_p = np.where(count > 0, disc * np.bincount(kk, weights=(m * v_in)[inside], minlength=nb)
                           / np.diff(edges), np.nan)
         enclosed = np.concatenate([[0.0], np.cumsum(mass)])
         r_shock = measure_shock_radius(centres, mach_p, self.inflow.solution.inner_sonic)
@@ -656,7 +753,8 @@ class BlackHole(Problem):
         scalar = lambda value, attrs, long: ((), np.float64(value), {**attrs, "long_name": long})  # noqa: E731
         out = {
             "particle_kind": (("particle",), kind, {"units": "1", "long_name": "0 fluid, 1 fixed inflow "
-                              "(buffer) particle outside r_b, 2 sink ghost inside r_absorb"}),
+                              "(buffer) particle outside r_b, 2 sink ghost inside r_absorb, 3 rotated "
+                              "image at a sector edge"}),
             "radial_mach": (("particle",), mach, {"units": "1", "long_name": "radial Mach number v_in / a"}),
             "specific_angular_momentum": (("particle",), lam, {"units": "code length code velocity",
                                                               "long_name": "specific angular momentum x v_y - y v_x"}),
@@ -687,7 +785,7 @@ class BlackHole(Problem):
             "n_outflow": scalar(self.counters["n_outflow"], one, "particles removed beyond the buffer so far"),
             "n_split": scalar(self.counters["n_split"], one, "particles split in two so far"),
             "n_removed": scalar(n_removed, one, "particles removed so far (absorbed + outflow + split)"),
-            "fluid_mass": scalar(float(m[fluid].sum()), mass_u, "fluid mass in the domain"),
+            "fluid_mass": scalar(disc * float(m[fluid].sum()), mass_u, "fluid mass in the domain"),
             "azimuthal_mode_amplitude": (("azimuthal_mode",), modes, {
                 "units": "1", "long_name": "|sum m exp(i k theta)| / sum m over the fluid between the "
                 "analytic inner sonic point and shock (0: axisymmetric)"}),
@@ -695,7 +793,7 @@ class BlackHole(Problem):
         for name, long in (("injected_mass", "mass that became fluid so far"),
                            ("absorbed_mass", "mass removed inside r_absorb so far"),
                            ("outflow_mass", "mass removed beyond the buffer so far")):
-            out[name] = scalar(self.masses[name], mass_u, long)
+            out[name] = scalar(disc * self.masses[name], mass_u, long)
         del vel
         return out
 
@@ -710,7 +808,8 @@ class BlackHole(Problem):
         total = m[zone].sum()
         if total == 0.0:
             return np.full(AZIMUTHAL_MODES.size, np.nan)
-        return np.abs(np.exp(1j * AZIMUTHAL_MODES[:, None] * theta[None, :]) @ m[zone]) / total
+        k = prm.sectors * AZIMUTHAL_MODES
+        return np.abs(np.exp(1j * k[:, None] * theta[None, :]) @ m[zone]) / total
 
     def static_variables(self):
         if self._static is None:
@@ -753,7 +852,7 @@ class BlackHole(Problem):
             "ring_period": scalar(inflow.period, {"units": "code time"}, "time between injected rings T"),
             "particle_mass": scalar(inflow.particle_mass, {"units": "code mass"},
                                     "mass of an injected particle (a split halves it)"),
-            "azimuthal_mode": (("azimuthal_mode",), AZIMUTHAL_MODES, {"units": "1",
+            "azimuthal_mode": (("azimuthal_mode",), prm.sectors * AZIMUTHAL_MODES, {"units": "1",
                                "long_name": "azimuthal wavenumber k of azimuthal_mode_amplitude"}),
             "split_radius": (("split_generation",), self.split_radii, {
                 **length, "long_name": "particles of generation g (mass m / 2^g) split inside split_radius[g]"}),

@@ -137,6 +137,10 @@ def equation_of_state(v, total_energy, rho, gamma, fixed, e, p, c):
             eos_one(v, total_energy, rho, gamma, i, e, p, c)
 
 
+#: fields a refresh derives from the evolved ones
+DERIVED = ("density", "internal_energy", "pressure", "sound_speed")
+
+
 class SPHMethod(Method):
     """Common life cycle; subclasses list their ``loops`` and implement ``derivatives``."""
 
@@ -190,10 +194,14 @@ class SPHMethod(Method):
                     break
 
     def refresh(self, state):
+        """h, neighbours, density (summation) and the equation of state; image particles
+        (``state.images``) copy each field from their source as soon as it is final."""
         f = state.fields
+        state.sync_images(self.evolved)
         if self.params.density == "summation":
             smoothing_length(f["mass"], f["density"], self.params.eta, self.dimension, state.fixed,
                              f["smoothing_length"])
+            state.sync_images(("smoothing_length",))
             self._find_neighbours(state)
             nb = self.neighbours
             self.jit.density_summation(f["position"], f["mass"], f["smoothing_length"], state.fixed,
@@ -205,7 +213,9 @@ class SPHMethod(Method):
                                      self.params.eta, self.dimension, self.gamma, state.fixed,
                                      f["smoothing_length"], f["internal_energy"], f["pressure"],
                                      f["sound_speed"])
+            state.sync_images(("smoothing_length",))
             self._find_neighbours(state)
+        state.sync_images(DERIVED)
 
     def _find_neighbours(self, state):
         search = self.__dict__.get("search")

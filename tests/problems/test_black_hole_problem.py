@@ -58,6 +58,8 @@ def test_presets_fill_unset_fields_and_explicit_values_win():
     ({"preset": "huge"}, "preset"),
     ({"initial": "full"}, "initial"),
     ({"n_azimuth": 4}, "n_azimuth"),
+    ({"n_azimuth": 60, "sectors": 8}, "multiple of sectors"),
+    ({"sectors": 0}, "sectors"),
     ({"unknown": 1}, "unknown"),
 ])
 def test_bad_parameters_are_refused(bad, message):
@@ -170,7 +172,7 @@ def test_rings_turn_into_fluid_at_r_b_and_the_buffer_is_refilled():
     state.smoothing_length[:] = 1.2 * np.sqrt(state.mass / state.density)
     n, nb = prob.params.n_azimuth, prob.params.buffer_rings
     period = float(prob.static_variables()["ring_period"][1])
-    assert not prob.after_step(state, 0.999 * period)  # nothing crossed yet
+    assert prob.after_step(state, 0.999 * period)  # nothing crossed yet, but the buffer moved
     assert prob.counters["n_injected"] == n
     first_new = state.next_id
     assert prob.after_step(state, 1.0 * period)  # ring 1 crosses r_b, ring nb + 1 is created
@@ -586,3 +588,73 @@ def test_bookkeeping_closes_with_splits(shocked_runs):
     g = np.rint(np.log2(m0 / per_particle[fluid])).astype(int)
     assert np.allclose(per_particle[fluid], m0 / 2.0**g) and g.max() >= 3
     assert np.all(radius(ds["position"].values[fluid][g > 0]) < 1.2 * radii[0])
+
+
+# ----------------------------------------------------------------------------- one sector
+@pytest.fixture(scope="module", params=[("gsph-pairwise", {"limiter": "mc"}), ("av-sph", {})],
+                ids=["gsph-pairwise-mc", "av-sph"])
+def disc_and_sector(request):
+    """The analytic shocked start (N = 64, split) to t = 20 on the full disc and on a quarter
+    disc (sectors = 4), with a rotation-invariant method."""
+    import framework
+
+    name, extra = request.param
+    runs = {}
+    for sectors in (1, 4):
+        cfg = {"problem": {"name": "black-hole", "preset": "fast", "initial": "shocked", "t_end": 20.0,
+                           "split_aspect": 1.5, "sectors": sectors},
+               "method": {"name": name, **extra}, "run": {"snapshots": 11}}
+        runs[sectors] = framework.run(cfg, progress=False)
+        assert runs[sectors].attrs["status"] == "completed", runs[sectors].attrs["message"]
+    return runs
+
+
+def test_a_sector_with_rotated_images_reproduces_the_full_disc(disc_and_sector):
+    """The set-up is 64-fold symmetric and the method rotation invariant, so a quarter disc
+    whose edges see rotated images of the particles inside it is the full disc to round-off
+    (measured: Mach profile 6e-13, lambda 2e-15 after 185 steps; with images within 2.5 h
+    instead of 5 h the gradients next to the edges are one-sided and the Mach profile is
+    off by 3e-3). Masses are reported for the full disc."""
+    disc, sector = disc_and_sector[1], disc_and_sector[4]
+    assert sector.attrs["steps"] == disc.attrs["steps"]
+    for name, tol in (("mach_profile", 1e-10), ("angular_momentum_profile", 1e-12), ("shock_radius", 1e-12),
+                      ("fluid_mass", 1e-13), ("injected_mass", 1e-13), ("absorbed_mass", 1e-12),
+                      ("bernoulli_profile", 1e-10)):
+        a, b = disc[name].values, sector[name].values
+        assert np.array_equal(np.isnan(a), np.isnan(b)), name
+        ok = np.isfinite(a)
+        assert np.allclose(b[ok], a[ok], rtol=tol, atol=tol * np.nanmax(np.abs(a))), name
+    assert np.array_equal(4 * sector["n_fluid"].values, disc["n_fluid"].values)
+    assert list(sector["azimuthal_mode"].values) == [4, 8, 12, 16]
+
+
+def test_sector_particles_stay_inside_and_images_are_exact_rotations(disc_and_sector):
+    ds = disc_and_sector[4].isel(time=-1)
+    kind, x, v = ds["particle_kind"].values, ds["position"].values, ds["velocity"].values
+    present = np.isfinite(kind)
+    own = present & (kind < 3)
+    theta = np.mod(np.arctan2(x[:, 1], x[:, 0]), 2 * np.pi)
+    assert np.all(theta[own] < np.pi / 2) and (kind == 3).sum() > 0
+    assert np.all(theta[kind == 3] >= np.pi / 2 * (1 - 1e-12))
+    # each image, rotated back by its multiple of pi/2, lands on a particle of the sector
+    # with the same velocity (rotated), density and pressure
+    img = np.nonzero(kind == 3)[0]
+    back = -np.floor(theta[img] / (np.pi / 2)) * np.pi / 2
+    rot = lambda a, ang: np.column_stack([np.cos(ang) * a[:, 0] - np.sin(ang) * a[:, 1],  # noqa: E731
+                                          np.sin(ang) * a[:, 0] + np.cos(ang) * a[:, 1]])
+    from scipy.spatial import cKDTree
+
+    src = np.nonzero(own)[0]
+    dist, j = cKDTree(x[src]).query(rot(x[img], back))
+    assert dist.max() < 1e-12
+    assert np.allclose(rot(v[img], back), v[src[j]], rtol=0, atol=1e-12)
+    for name in ("density", "pressure", "smoothing_length"):
+        assert np.array_equal(ds[name].values[img], ds[name].values[src[j]]), name
+
+
+def test_bookkeeping_closes_in_a_sector(disc_and_sector):
+    ds = disc_and_sector[4]
+    fluid = np.isfinite(ds["density"].values) & (ds["particle_kind"].values == 0)
+    assert np.array_equal(ds["n_injected"].values - ds["n_removed"].values, fluid.sum(axis=1))
+    mass = np.where(fluid, np.broadcast_to(ds["mass"].values, fluid.shape), 0.0).sum(axis=1)
+    assert np.allclose(ds["fluid_mass"].values, 4 * mass, rtol=1e-12)
