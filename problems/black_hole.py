@@ -115,6 +115,9 @@ ASPECT = math.sqrt(3.0) / 2.0
 #: the sector: two kernel supports (2 h each) and a margin, so that the images next to the
 #: sector have full neighbourhoods of their own (their gradients are exact)
 IMAGE_REACH = 5.0
+#: a sector is -SEAM <= theta < 2 pi / sectors - SEAM: round-off never moves a particle on
+#: an edge back and forth between the two edges
+SEAM = 1e-9
 
 
 class BlackHoleParams(Params):
@@ -276,9 +279,9 @@ class _Inflow:
         return np.full(self.per_ring, r), self.azimuth(np.arange(self.per_ring), j, r, traj)
 
     def azimuth(self, k, j, r, trajectory=None):
-        """Azimuth in [0, sector) of particle k of ring j at radius r."""
+        """Azimuth in the sector [-SEAM, sector - SEAM) of particle k of ring j at radius r."""
         theta = (2.0 * math.pi / self.n) * (k + 0.5 * (j % 2)) - (trajectory or self.trajectory).angle_at(r)
-        return np.mod(theta, self.sector)
+        return wrap_azimuth(theta, self.sector)
 
 
 class _Merged(_Trajectory):
@@ -534,7 +537,7 @@ class BlackHole(Problem):
         floor = 1.0 + 0.1 * (self.params.r_absorb - 1.0)
         new = {"id": state.ids[absorbed], "r": rr, "theta": np.arctan2(x[:, 1], x[:, 0]), "v_in": v_in,
                "lam": lam, "r_end": np.maximum(self.params.r_absorb - self.params.sink_layer * h, floor)}
-        new["theta"] = np.mod(new["theta"], self.inflow.sector)
+        new["theta"] = wrap_azimuth(new["theta"], self.inflow.sector)
         self._ghosts = {k: np.concatenate([self._ghosts[k], new[k]]) for k in self._ghosts}
         state.fixed[absorbed] = True
 
@@ -544,7 +547,7 @@ class BlackHole(Problem):
         g, f = self._ghosts, state.fields
         dt = t - self._t_prev
         g["r"] = g["r"] - g["v_in"] * dt
-        g["theta"] = np.mod(g["theta"] + g["lam"] / np.maximum(g["r"], 1.0) ** 2 * dt, self.inflow.sector)
+        g["theta"] = wrap_azimuth(g["theta"] + g["lam"] / np.maximum(g["r"], 1.0) ** 2 * dt, self.inflow.sector)
         done = g["r"] < g["r_end"]
         if done.any():
             state.keep(~np.isin(state.ids, g["id"][done]))
@@ -609,12 +612,11 @@ class BlackHole(Problem):
         if self.params.sectors == 1:
             return False
         f, sector = state.fields, self.inflow.sector
-        x = f["position"]
-        theta = np.mod(np.arctan2(x[:, 1], x[:, 0]), 2.0 * math.pi)
-        out = np.nonzero(~state.fixed & (theta >= sector))[0]
+        turns = np.floor((sector_azimuth(f["position"]) + SEAM) / sector)
+        out = np.nonzero(~state.fixed & (turns >= 1))[0]
         if out.size == 0:
             return False
-        angle = -np.floor(theta[out] / sector) * sector
+        angle = -turns[out] * sector
         cos, sin = np.cos(angle), np.sin(angle)
         for name in ("position", "velocity"):
             a = f[name][out]
@@ -636,7 +638,7 @@ class BlackHole(Problem):
         src = np.nonzero(~np.isin(state.ids, img["id"]))[0]
         x = f["position"][src]
         r = np.hypot(x[:, 0], x[:, 1])
-        theta = np.mod(np.arctan2(x[:, 1], x[:, 0]), 2.0 * math.pi)
+        theta = sector_azimuth(x)
         h = f["smoothing_length"][src] if "smoothing_length" in f else 1.5 * np.sqrt(f["mass"][src] / f["density"][src])
         shift = np.arange(1, n)
         phi = theta[:, None] + shift[None, :] * sector  # image azimuth, outside the sector
@@ -681,9 +683,9 @@ class BlackHole(Problem):
     def _rebuild_rings(self, state, t):
         """Recover the buffer rings (and approximately the counters) from a resumed state."""
         inflow = self.inflow
-        if self.params.sectors > 1:  # the saved images (outside the sector) are made anew
-            x = state.fields["position"]
-            state.keep(~(state.fixed & (np.mod(np.arctan2(x[:, 1], x[:, 0]), 2.0 * math.pi) >= inflow.sector)))
+        if self.params.sectors > 1:
+            raise ValueError("a run with sectors > 1 cannot be resumed (the saved state does not tell its "
+                             "images from the buffer); run it again from the start")
         x_all = state.fields["position"]
         r_all = np.hypot(x_all[:, 0], x_all[:, 1])
         inner = np.nonzero(state.fixed & (r_all < self.params.r_absorb))[0]
@@ -798,9 +800,10 @@ class BlackHole(Problem):
         return out
 
     def azimuthal_modes(self, x, m, r) -> np.ndarray:
-        """A_k = |sum m_j exp(i k theta_j)| / sum m_j, k = 1..4, over the particles between the
-        analytic inner sonic point and shock radius (r_absorb..r_b without a shock): 0 for an
-        axisymmetric post-shock flow, of order 1/sqrt(N) for a random one."""
+        """A_k = |sum m_j exp(i k theta_j)| / sum m_j, k = 1..4 (times ``sectors``), over the
+        particles between the analytic inner sonic point and shock radius (r_absorb..r_b
+        without a shock): 0 for an axisymmetric post-shock flow, of order 1/sqrt(N) for a
+        random one; NaN for multiples of n_azimuth, which the N-fold lattice has anyway."""
         sol, prm = self.inflow.solution, self.params
         lo, hi = (sol.inner_sonic, sol.shock_radius) if sol.has_shock else (prm.r_absorb, prm.r_inject)
         zone = (r > lo) & (r < hi)
@@ -809,7 +812,8 @@ class BlackHole(Problem):
         if total == 0.0:
             return np.full(AZIMUTHAL_MODES.size, np.nan)
         k = prm.sectors * AZIMUTHAL_MODES
-        return np.abs(np.exp(1j * k[:, None] * theta[None, :]) @ m[zone]) / total
+        amplitude = np.abs(np.exp(1j * k[:, None] * theta[None, :]) @ m[zone]) / total
+        return np.where(k % prm.n_azimuth == 0, np.nan, amplitude)  # harmonics of the lattice itself
 
     def static_variables(self):
         if self._static is None:
@@ -860,6 +864,16 @@ class BlackHole(Problem):
 
 
 # ---------------------------------------------------------------------- measurements
+def wrap_azimuth(theta, period):
+    """theta into [-SEAM, period - SEAM)."""
+    return np.mod(theta + SEAM, period) - SEAM
+
+
+def sector_azimuth(x) -> np.ndarray:
+    """Azimuth of the positions x in [-SEAM, 2 pi - SEAM)."""
+    return wrap_azimuth(np.arctan2(x[:, 1], x[:, 0]), 2.0 * math.pi)
+
+
 def measure_shock_radius(centres, mach, r_min: float = 0.0) -> float:
     """Outermost radius where the radial Mach number drops through 1 going inward
     (supersonic outside, subsonic inside), linear in r between the two bins; empty
@@ -892,7 +906,8 @@ def axisymmetric_until(ds, threshold: float = ASYMMETRY_ONSET) -> float:
     (NaN if it never does, or without the diagnostic)."""
     if "azimuthal_mode_amplitude" not in ds:
         return math.nan
-    largest = np.nanmax(ds["azimuthal_mode_amplitude"].values, axis=1)
+    amplitude = ds["azimuthal_mode_amplitude"].values
+    largest = np.max(np.where(np.isnan(amplitude), -np.inf, amplitude), axis=1)
     above = np.nonzero(largest > threshold)[0]
     return float(ds["time"].values[above[0]]) if above.size else math.nan
 

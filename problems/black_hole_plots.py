@@ -157,7 +157,8 @@ def plot_shock_radius(runs, path=None, fraction: float = 1.0 / 3.0):
     plt = _pyplot()
     runs = _runs(runs)
     colour = {label: f"C{i}" for i, label in enumerate(runs)}
-    modes = [label for label, ds in runs.items() if "azimuthal_mode_amplitude" in ds]
+    modes = [label for label, ds in runs.items()
+             if "azimuthal_mode_amplitude" in ds and np.isfinite(ds["azimuthal_mode_amplitude"].values).any()]
     if modes:
         fig, (ax, low) = plt.subplots(2, 1, figsize=(7, 6), sharex=True, constrained_layout=True,
                                       gridspec_kw={"height_ratios": (2, 1)})
@@ -165,7 +166,7 @@ def plot_shock_radius(runs, path=None, fraction: float = 1.0 / 3.0):
             ds = runs[label]
             low.semilogy(ds["time"].values, np.nanmax(ds["azimuthal_mode_amplitude"].values, axis=1),
                          "o-", ms=2.5, color=colour[label], label=label)
-        low.set_ylabel("max_k A_k (k = 1-4)")
+        low.set_ylabel("max_k A_k (k = 1-4; n-4n\nin a sector of 2 pi / n)")
         low.set_xlabel("t [r_g / c]")
     else:
         fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)

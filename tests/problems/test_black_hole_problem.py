@@ -17,7 +17,7 @@ from scipy.integrate import quad, solve_ivp
 
 from problems.analytic.black_hole import solve
 from problems.black_hole import (BlackHole, BlackHoleParams, measure_shock_radius, potential,
-                                 steepest_jump_radius, summary)
+                                 sector_azimuth, steepest_jump_radius, summary)
 from tests.conftest import ROOT
 
 LAM, E, GAMMA, R_B = 1.9, 0.003, 4.0 / 3.0, 50.0
@@ -633,7 +633,7 @@ def test_sector_particles_stay_inside_and_images_are_exact_rotations(disc_and_se
     kind, x, v = ds["particle_kind"].values, ds["position"].values, ds["velocity"].values
     present = np.isfinite(kind)
     own = present & (kind < 3)
-    theta = np.mod(np.arctan2(x[:, 1], x[:, 0]), 2 * np.pi)
+    theta = sector_azimuth(x)
     assert np.all(theta[own] < np.pi / 2) and (kind == 3).sum() > 0
     assert np.all(theta[kind == 3] >= np.pi / 2 * (1 - 1e-12))
     # each image, rotated back by its multiple of pi/2, lands on a particle of the sector
@@ -658,3 +658,20 @@ def test_bookkeeping_closes_in_a_sector(disc_and_sector):
     assert np.array_equal(ds["n_injected"].values - ds["n_removed"].values, fluid.sum(axis=1))
     mass = np.where(fluid, np.broadcast_to(ds["mass"].values, fluid.shape), 0.0).sum(axis=1)
     assert np.allclose(ds["fluid_mass"].values, 4 * mass, rtol=1e-12)
+
+
+@pytest.mark.parametrize("sectors", [4, 32])
+def test_sector_lattice_modes_and_images_at_the_start(sectors):
+    """A sector's modes are k = n, 2n, 3n, 4n: at round-off on the symmetric start, NaN where
+    k is a multiple of N (the N-fold lattice's own harmonics). The start already has its
+    images, all outside the sector and fixed."""
+    prob = make(sectors=sectors, initial="shocked")
+    state = prob.initial_particles()
+    images = state.images
+    assert images is not None and images.target.size > 0 and np.all(state.fixed[images.target])
+    fluid = ~state.fixed
+    x = state.position[fluid]
+    assert np.all(sector_azimuth(x) < 2 * np.pi / sectors)
+    modes = prob.azimuthal_modes(x, state.mass[fluid], radius(x))
+    lattice = (sectors * np.arange(1, 5)) % 32 == 0
+    assert np.all(np.isnan(modes[lattice])) and np.all(modes[~lattice] < 1e-12)
