@@ -675,3 +675,11 @@ def test_sector_lattice_modes_and_images_at_the_start(sectors):
     modes = prob.azimuthal_modes(x, state.mass[fluid], radius(x))
     lattice = (sectors * np.arange(1, 5)) % 32 == 0
     assert np.all(np.isnan(modes[lattice])) and np.all(modes[~lattice] < 1e-12)
+
+
+def test_a_sector_run_refuses_to_resume():
+    prob = make(sectors=4)
+    state = prob.initial_particles()
+    fresh = make(sectors=4)  # a resumed run: the problem has not built the buffer itself
+    with pytest.raises(ValueError, match="cannot be resumed"):
+        fresh.after_step(state, 1.0)
