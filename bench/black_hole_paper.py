@@ -32,6 +32,7 @@ METHODS = {
     "gsph-method1": {"name": "gsph-method1"},
     "gsph-pairwise": {"name": "gsph-pairwise"},
     "gsph-pairwise-mc": {"name": "gsph-pairwise", "limiter": "mc"},
+    "gsph-pairwise-van-leer": {"name": "gsph-pairwise", "limiter": "van-leer"},
     "av-sph": {"name": "av-sph"},
     "av-sph-monaghan": {"name": "av-sph", "energy": "monaghan"},
 }

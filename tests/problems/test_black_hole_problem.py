@@ -683,3 +683,22 @@ def test_a_sector_run_refuses_to_resume():
     fresh = make(sectors=4)  # a resumed run: the problem has not built the buffer itself
     with pytest.raises(ValueError, match="cannot be resumed"):
         fresh.after_step(state, 1.0)
+
+
+def test_an_axisymmetric_sector_follows_the_symmetric_full_disc_to_t_300(shocked_runs):
+    """sectors = N keeps one particle per ring: the axisymmetric model. While the full disc
+    stays symmetric (minmod, N = 64, to t = 300: A_k < 1e-6) the two are the same run: the
+    same 3256 steps, splits and absorptions (fluid mass to round-off) and shock radius
+    (measured 1.3e-5; the binned profiles differ where symmetry partners straddle a bin
+    edge by round-off)."""
+    import framework
+
+    cfg = {"problem": {"name": "black-hole", "preset": "fast", "initial": "shocked", "t_end": 300.0,
+                       "split_aspect": 1.5, "sectors": 64},
+           "method": {"name": "gsph-pairwise", "limiter": "minmod"}, "run": {"snapshots": 31}}
+    sector, disc = framework.run(cfg, progress=False), shocked_runs[1.5]
+    assert sector.attrs["status"] == "completed", sector.attrs["message"]
+    assert sector.attrs["steps"] == disc.attrs["steps"]
+    for name, tol in (("fluid_mass", 1e-12), ("absorbed_mass", 1e-12), ("shock_radius", 1e-3)):
+        assert np.allclose(sector[name].values, disc[name].values, rtol=tol, atol=0), name
+    assert np.all(np.isnan(sector["azimuthal_mode_amplitude"].values))  # k = 64-256: lattice harmonics
