@@ -73,11 +73,13 @@ def test_black_hole_benchmark_config_takes_kernel_and_eta():
     from bench.black_hole_paper import config
 
     args = argparse.Namespace(initial="shocked", n_azimuth=32, t_end=10.0, integrator="predictor-corrector",
-                              snapshots=3, cfl=0.3, floor=False, kernel="wendland-c2", eta=2.0)
+                              snapshots=3, cfl=0.3, floor=False, kernel="wendland-c2", eta=2.0, sectors=1)
     cfg = config("gsph-pairwise", args)
     assert cfg["kernel"] == {"name": "wendland-c2"}
     assert cfg["method"] == {"name": "gsph-pairwise", "eta": 2.0}
     assert cfg["problem"] == {"name": "black-hole", "preset": "paper", "initial": "shocked", "n_azimuth": 32,
                               "t_end": 10.0}
     plain = config("gsph-method2", argparse.Namespace(**{**vars(args), "kernel": None, "eta": None}))
+    sector = config("gsph-pairwise-van-leer", argparse.Namespace(**{**vars(args), "sectors": 32}))
+    assert sector["problem"]["sectors"] == 32 and sector["method"]["limiter"] == "van-leer"
     assert "kernel" not in plain and plain["method"] == {"name": "gsph-method2", "axes": "cartesian"}
