@@ -400,17 +400,17 @@ class BlackHole(Problem):
         state.rates["total_energy"] += np.einsum("ij,ij->i", acc, v)
 
     def after_step(self, state, t):
+        """Sinks, splits, sector edges, the buffer and new rings. Always True: the buffer
+        moves every step, and the neighbour list and densities must follow it."""
         prm, inflow = self.params, self.inflow
         if not self._rings and np.any(state.fixed):
             self._rebuild_rings(state, t)  # a resumed run: recover the buffer from the particles
-        changed = False
         # 1. sinks: ghosts move on (and leave); fluid inside r_absorb is absorbed (a reflecting
         #    wall before absorb_from); outflow through the buffer
-        if self._ghosts["id"].size and self._move_ghosts(state, t):
-            changed = True
+        if self._ghosts["id"].size:
+            self._move_ghosts(state, t)
         self._t_prev = t
-        if self._wrap(state):
-            changed = True
+        self._wrap(state)
         x = state.fields["position"]
         r = np.sqrt(np.einsum("ij,ij->i", x, x))
         fluid = ~state.fixed
@@ -429,9 +429,8 @@ class BlackHole(Problem):
                 self._add_ghosts(state, absorbed, r)
                 absorbed[:] = False
             state.keep(~(absorbed | outflow))
-            changed = True
-        if prm.split_aspect > 0 and self._split(state):
-            changed = True
+        if prm.split_aspect > 0:
+            self._split(state)
         # 2. buffer rings on their analytic trajectories; 3. those past r_b become fluid
         self._place_buffer(state, t)
         crossed = [(j, i0) for j, i0 in self._rings if j * inflow.period - t <= 0.0]
@@ -443,7 +442,6 @@ class BlackHole(Problem):
                 self.counters["n_injected"] += int(turn.sum())
                 self.masses["injected_mass"] += float(state.fields["mass"][turn].sum())
             self._rings = [ring for ring in self._rings if ring not in crossed]
-            changed = True
         # 4. new rings at the outer end of the buffer
         new = []
         while (self._next_ring - prm.buffer_rings) * inflow.period <= t:
@@ -456,9 +454,8 @@ class BlackHole(Problem):
             state.append(ring_set)
             self._rings += [(j, first + k * inflow.per_ring) for k, j in enumerate(new)]
             self._place_buffer(state, t)
-            changed = True
         self._update_images(state)
-        return True  # the buffer moved: the neighbour list must follow (and images are exact)
+        return True
 
     @property
     def split_radii(self) -> np.ndarray:
@@ -478,7 +475,7 @@ class BlackHole(Problem):
             self._split_radii = np.array(radii)
         return self._split_radii
 
-    def _split(self, state) -> bool:
+    def _split(self, state) -> None:
         """Split the fluid particles of generation g inside r_g (``split_radii``) in two of half
         the mass at r -/+ delta, delta = v T / 2^(g+2) (a quarter of their ring spacing on the
         analytic solution). Each child keeps the parent's lambda, internal energy and density and
@@ -491,7 +488,7 @@ class BlackHole(Problem):
         limit = np.where(g < radii.size, radii[np.minimum(g, radii.size - 1)], 0.0)
         idx = np.nonzero(~state.fixed & (r < limit) & (r > self.params.r_absorb))[0]
         if idx.size == 0:
-            return False
+            return
         traj = inflow.shocked
         if self._dv_dr is None:
             self._dv_dr = np.gradient(traj.v, traj.r)
@@ -523,7 +520,6 @@ class BlackHole(Problem):
         state.append(children)
         self.counters["n_split"] += idx.size
         self.counters["n_injected"] += 2 * idx.size
-        return True
 
     def _add_ghosts(self, state, absorbed, r):
         """Absorbed particles become fixed ghosts: their state is frozen at the exit, so the
@@ -541,9 +537,9 @@ class BlackHole(Problem):
         self._ghosts = {k: np.concatenate([self._ghosts[k], new[k]]) for k in self._ghosts}
         state.fixed[absorbed] = True
 
-    def _move_ghosts(self, state, t) -> bool:
+    def _move_ghosts(self, state, t) -> None:
         """Ghosts fall at their exit radial speed and keep their angular momentum; those
-        past their layer are deleted. Returns True if any was deleted."""
+        past their layer are deleted."""
         g, f = self._ghosts, state.fields
         dt = t - self._t_prev
         g["r"] = g["r"] - g["v_in"] * dt
@@ -562,7 +558,6 @@ class BlackHole(Problem):
         f["velocity"][where] = v
         if "total_energy" in f:
             f["total_energy"][where] = f["internal_energy"][where] + 0.5 * np.sum(v * v, axis=1)
-        return bool(done.any())
 
     def _reflect(self, state, inside, r):
         """Mirror the particles inside r_absorb about the wall and reverse their radial velocity."""
@@ -607,32 +602,29 @@ class BlackHole(Problem):
             f["smoothing_length"][sel] = self._eta * np.sqrt(f["mass"][sel] / sigma)
 
     # ---------------------------------------------------------------- sector images
-    def _wrap(self, state) -> bool:
-        """Fluid particles that left the sector [0, 2 pi / sectors) re-enter it rotated."""
+    def _wrap(self, state) -> None:
+        """Fluid particles that left the sector through one edge re-enter through the other."""
         if self.params.sectors == 1:
-            return False
+            return
         f, sector = state.fields, self.inflow.sector
         turns = np.floor((sector_azimuth(f["position"]) + SEAM) / sector)
         out = np.nonzero(~state.fixed & (turns >= 1))[0]
-        if out.size == 0:
-            return False
         angle = -turns[out] * sector
         cos, sin = np.cos(angle), np.sin(angle)
         for name in ("position", "velocity"):
             a = f[name][out]
             f[name][out, 0] = cos * a[:, 0] - sin * a[:, 1]
             f[name][out, 1] = sin * a[:, 0] + cos * a[:, 1]
-        return True
 
-    def _update_images(self, state) -> bool:
+    def _update_images(self, state) -> None:
         """Rotated copies (by multiples of the sector angle) of every particle that comes
         within ``IMAGE_REACH`` smoothing lengths of the sector from outside it: fixed
         particles the method refreshes from their source (``ParticleSet.sync_images``), so
         the sector's edges are rotational-periodic. Images that are still needed keep their
-        ids. Returns True if images were added or removed."""
+        ids."""
         n = self.params.sectors
         if n == 1:
-            return False
+            return
         f, sector = state.fields, self.inflow.sector
         img = self._images
         src = np.nonzero(~np.isin(state.ids, img["id"]))[0]
@@ -648,7 +640,6 @@ class BlackHole(Problem):
         keys = state.ids[src[i_src]] * n + shift[i_shift]
         still = np.isin(img["key"], keys)
         new = ~np.isin(keys, img["key"])
-        changed = bool(new.any() or not still.all())
         if not still.all():
             state.keep(~np.isin(state.ids, img["id"][~still]))
             img = {k: v[still] for k, v in img.items()}
@@ -667,7 +658,6 @@ class BlackHole(Problem):
         state.images = Images(np.searchsorted(state.ids, img["id"]), np.searchsorted(state.ids, img["key"] // n),
                               np.cos(angle), np.sin(angle))
         state.sync_images(list(state.fields))
-        return changed
 
     @staticmethod
     def _complete_fields(new: ParticleSet, state: ParticleSet) -> None:
