@@ -115,13 +115,15 @@ class ParticleSet:
             a = self.fields.get(name)
             if a is None:
                 continue
-            if a.ndim == 1:
-                a[im.target] = a[im.source]
-            else:
-                a[im.target] = a[im.source]
-                x, y = a[im.source, 0], a[im.source, 1]
-                a[im.target, 0] = im.cos * x - im.sin * y
-                a[im.target, 1] = im.sin * x + im.cos * y
+            a[im.target] = a[im.source] if a.ndim == 1 else rotated(a[im.source], im.cos, im.sin)
+
+
+def rotated(vectors: np.ndarray, cos, sin) -> np.ndarray:
+    """The rows of ``vectors`` rotated about the z axis by the angles of ``cos``, ``sin``."""
+    out = vectors.copy()
+    out[:, 0] = cos * vectors[:, 0] - sin * vectors[:, 1]
+    out[:, 1] = sin * vectors[:, 0] + cos * vectors[:, 1]
+    return out
 
 
 @dataclass

@@ -96,7 +96,7 @@ from pydantic import Field, model_validator
 
 from framework.components import Params, Problem
 from framework.hookspecs import hookimpl
-from framework.particles import Images, ParticleSet
+from framework.particles import Images, ParticleSet, rotated
 
 #: preset -> defaults of the fields left unset
 PRESETS = {
@@ -610,11 +610,8 @@ class BlackHole(Problem):
         turns = np.floor((sector_azimuth(f["position"]) + SEAM) / sector)
         out = np.nonzero(~state.fixed & (turns >= 1))[0]
         angle = -turns[out] * sector
-        cos, sin = np.cos(angle), np.sin(angle)
         for name in ("position", "velocity"):
-            a = f[name][out]
-            f[name][out, 0] = cos * a[:, 0] - sin * a[:, 1]
-            f[name][out, 1] = sin * a[:, 0] + cos * a[:, 1]
+            f[name][out] = rotated(f[name][out], np.cos(angle), np.sin(angle))
 
     def _update_images(self, state) -> None:
         """Rotated copies (by multiples of the sector angle) of every particle that comes
