@@ -737,7 +737,7 @@ class BlackHole(Problem):
         n_fluid = int(fluid.sum())
         modes = self.azimuthal_modes(x[fluid], m[fluid], r[fluid])
         n_removed = self.counters["n_absorbed"] + self.counters["n_outflow"] + self.counters["n_split"]
-        one, length, vel = {"units": "1"}, {"units": "code length"}, {"units": "code velocity"}
+        one, length = {"units": "1"}, {"units": "code length"}
         mass_u = {"units": "code mass"}
         scalar = lambda value, attrs, long: ((), np.float64(value), {**attrs, "long_name": long})  # noqa: E731
         out = {
@@ -783,7 +783,6 @@ class BlackHole(Problem):
                            ("absorbed_mass", "mass removed inside r_absorb so far"),
                            ("outflow_mass", "mass removed beyond the buffer so far")):
             out[name] = scalar(disc * self.masses[name], mass_u, long)
-        del vel
         return out
 
     def azimuthal_modes(self, x, m, r) -> np.ndarray:
