@@ -243,8 +243,13 @@ def to_toml(data: dict) -> str:
     return text
 
 
-def _comparable(data):
-    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in data.items()}
+def _comparable(v):
+    """``v`` as tomllib reads it back: tuples become lists, at any depth."""
+    if isinstance(v, dict):
+        return {k: _comparable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_comparable(x) for x in v]
+    return v
 
 
 def _has_nan(v) -> bool:
