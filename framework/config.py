@@ -18,7 +18,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from framework.components import NumbersOnly
 from framework.registry import UnknownComponentError, get_component
 
-DEFAULTS = {"kernel": "cubic-spline", "riemann": "hllc"}  # integrator: the method's default_integrator
+#: component used when a config names none (the integrator: the method's ``default_integrator``)
+DEFAULTS = {"method": "gsph-method2", "kernel": "cubic-spline", "riemann": "hllc"}
 
 
 class ConfigError(ValueError):
@@ -85,7 +86,7 @@ class RunConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_default=True)
 
     problem: dict
-    method: dict = Field(default_factory=lambda: {"name": "gsph-method2"})
+    method: dict = Field(default_factory=lambda: {"name": DEFAULTS["method"]})
     riemann: dict | None = None
     kernel: dict = Field(default_factory=dict)
     integrator: dict = Field(default_factory=dict)
@@ -104,14 +105,14 @@ class RunConfig(BaseModel):
         """The Riemann section only for methods that use one; the method's default integrator."""
         if not isinstance(data, dict):
             return data
-        method = data.get("method", {"name": "gsph-method2"})
+        method = data.get("method", {"name": DEFAULTS["method"]})
         if method is not None and not isinstance(method, (str, dict)):
             return data  # not a table: reported by the method validator
         name = method if isinstance(method, str) else (method or {}).get("name")
         if name is not None and not isinstance(name, str):
             return data  # reported by the method validator
         try:
-            method_cls = get_component("method", name or "gsph-method2")
+            method_cls = get_component("method", name or DEFAULTS["method"])
         except UnknownComponentError:
             return data  # reported by the method validator
         uses = "riemann" in method_cls.requires

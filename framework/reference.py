@@ -111,16 +111,14 @@ def fields_table(model: type[BaseModel]) -> str:
 
 def config_reference() -> str:
     from framework.components import KINDS  # noqa: PLC0415
-    from framework.config import DEFAULTS, RunConfig, RunSection  # noqa: PLC0415
+    from framework.config import DEFAULTS, RunSection  # noqa: PLC0415
     from framework.registry import get_registry  # noqa: PLC0415
 
     registry = get_registry()
-    method_default = RunConfig.model_fields["method"].default_factory()["name"]
-    defaults = {**DEFAULTS, "method": method_default}
     out = ["### `[run]`: the time loop", "", fields_table(RunSection)]
     for kind in ("problem", "method", "riemann", "kernel", "integrator"):
         assert kind in KINDS
-        default = defaults.get(kind)
+        default = DEFAULTS.get(kind)
         note = f"Default: `name = \"{default}\"`." if default else "`name` is required."
         per_method = {n: getattr(c, f"default_{kind}", None) for n, c in registry.items("method") if c.origin == "gsph"}
         if not default and any(per_method.values()):

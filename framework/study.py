@@ -60,7 +60,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator
 
-from framework.config import (ConfigError, RunConfig, RunSection, apply_overrides, describe_validation_error,
+from framework.config import (DEFAULTS, ConfigError, RunConfig, RunSection, apply_overrides, describe_validation_error,
                               read_toml)
 from framework.components import NumbersOnly
 from framework.registry import UnknownComponentError, get_component
@@ -321,7 +321,7 @@ def _section_name(data: dict, section: str) -> str | None:
 
 
 def _uses_riemann(data: dict) -> bool:
-    name = _section_name(data, "method") or "gsph-method2"
+    name = _section_name(data, "method") or DEFAULTS["method"]
     try:
         return "riemann" in get_component("method", name).requires
     except UnknownComponentError:
@@ -346,9 +346,7 @@ def _applies(data: dict, key: str) -> bool:
 
 
 def _default_name(section: str) -> str | None:
-    from framework.config import DEFAULTS  # noqa: PLC0415
-
-    return DEFAULTS.get(section, "gsph-method2" if section == "method" else None)
+    return DEFAULTS.get(section)
 
 
 def _study_names(study: "StudyConfig") -> dict[str, set[str]]:

@@ -35,10 +35,11 @@ from pathlib import Path
 
 import pytest
 
+from framework.components import KINDS
+
 #: fixture name -> component kind
 FIXTURES = {"kernel": "kernel", "riemann_solver": "riemann", "method": "method",
             "integrator": "integrator", "problem": "problem"}
-KINDS = ("kernel", "riemann", "method", "integrator", "problem")
 
 #: the partners a component is paired with in the run checks: each method with one
 #: solver, each solver, kernel and integrator with one method (one numba compile each)
