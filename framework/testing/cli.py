@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 
 import pytest
@@ -34,8 +35,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="only components with this name, a shell pattern (repeatable)")
     args, rest = parser.parse_known_args(argv)
     pytest_args = [str(SUITE), "-p", "no:cacheprovider"]
-    if not _autoloaded():
-        pytest_args[1:1] = ["-p", "framework.testing"]
     pytest_args += [f"--gsph-kind={k}" for k in args.kind] + [f"--gsph-name={n}" for n in args.name]
-    return int(pytest.main(pytest_args + rest))
+    # the plugin as an object: python -m imported it already, and -p would warn that
+    # pytest cannot rewrite its asserts
+    plugins = [] if _autoloaded() else [importlib.import_module("framework.testing")]
+    return int(pytest.main(pytest_args + rest, plugins=plugins))
 
