@@ -1,4 +1,4 @@
-"""gsph's pytest plugin and conformance suite for components (the names of its modules, in one place).
+"""gsph's pytest plugin and conformance suite for components: the public names of its modules.
 
 pytest loads this package through gsph's ``pytest11`` entry point whenever gsph is
 installed, so any test suite (gsph's own, or a plugin package's) can use:
