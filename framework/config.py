@@ -191,26 +191,45 @@ def read_toml(path: str | Path) -> dict:
         raise ConfigError(f"{path} is not valid TOML: {exc}") from None
 
 
+def parse_value(raw: str):
+    """An override's value: ``raw`` parsed as a TOML value, else the string itself."""
+    try:
+        return tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        return raw
+
+
+def set_key(data: dict, dotted: str, value) -> None:
+    """Set ``data[a][b]...[z] = value`` for ``dotted = "a.b...z"``.
+
+    Missing tables (and ``None`` ones) are created, and a ``method = "av-sph"``
+    shorthand becomes ``{"name": "av-sph"}``; a part that holds another value raises
+    :class:`ConfigError`.
+    """
+    parts = dotted.split(".")
+    node = data
+    for part in parts[:-1]:
+        child = node.get(part)
+        if child is None:
+            child = node[part] = {}
+        elif isinstance(child, str):
+            child = node[part] = {"name": child}
+        if not isinstance(child, dict):
+            raise ConfigError(f"{part!r} is not a section")
+        node = child
+    node[parts[-1]] = value
+
+
 def apply_overrides(data: dict, overrides: list[str]) -> None:
     """Apply ``section.key=value`` strings (value parsed as TOML, else a string)."""
     for item in overrides:
         key, sep, raw = item.partition("=")
         if not sep or not key.strip():
             raise ConfigError(f"override {item!r} must look like section.key=value")
-        parts = key.strip().split(".")
         try:
-            value = tomllib.loads(f"v = {raw}")["v"]
-        except tomllib.TOMLDecodeError:
-            value = raw
-        node = data
-        for part in parts[:-1]:
-            child = node.setdefault(part, {})
-            if isinstance(child, str):  # `method = "av-sph"` shorthand
-                child = node[part] = {"name": child}
-            if not isinstance(child, dict):
-                raise ConfigError(f"override {item!r}: {part!r} is not a section")
-            node = child
-        node[parts[-1]] = value
+            set_key(data, key.strip(), parse_value(raw))
+        except ConfigError as exc:
+            raise ConfigError(f"override {item!r}: {exc}") from None
 
 
 def describe_validation_error(exc: ValidationError) -> str:

@@ -135,6 +135,28 @@ def test_overrides_replace_a_matrix_entry_or_a_base_value():
     assert s.study.grid == 64
 
 
+def test_matrix_keys_fill_a_none_section_of_the_base_and_refuse_a_non_table():
+    """A resolved av-sph config has ``riemann = None``: a matrix key fills it like an absent section."""
+    from framework.config import RunConfig
+
+    base = RunConfig.load({"problem": STANDARD, "method": "av-sph"}).resolved()
+    vs = expand({"method": ["av-sph", "gsph-method1"], "riemann": ["exact"]}, base=base)
+    assert [v.config.riemann and v.config.riemann["name"] for v in vs] == [None, "exact"]
+    with pytest.raises(StudyError, match=r"1 of 1 variants .*run.cfl=0.2: key 'run.cfl': 'run' is not a section"):
+        expand({"run.cfl": [0.2]}, base={"problem": STANDARD, "run": 5})
+
+
+def test_apply_overrides_treats_a_none_section_as_absent():
+    from framework.config import ConfigError, apply_overrides
+
+    data = {"riemann": None, "method": "av-sph", "problem": 5}
+    apply_overrides(data, ["riemann.name=exact", "method.alpha=0.5", "run.snapshots=[0.0, 0.1]"])
+    assert data == {"riemann": {"name": "exact"}, "method": {"name": "av-sph", "alpha": 0.5}, "problem": 5,
+                    "run": {"snapshots": [0.0, 0.1]}}
+    with pytest.raises(ConfigError, match=r"^override 'problem.n_particles=1': 'problem' is not a section$"):
+        apply_overrides(data, ["problem.n_particles=1"])
+
+
 def test_study_toml_files_shipped_expand(tmp_path):
     root = os.path.join(os.path.dirname(__file__), "..", "..", "studies")
     full = StudyConfig.load(os.path.join(root, "sod_methods.toml"))
@@ -351,7 +373,7 @@ def test_ctrl_c_keeps_what_ran_and_marks_the_rest(monkeypatch):
                     "final": None, "snapshots": None, "worker": ""}
         return real(payload)
 
-    monkeypatch.setattr(study, "run_variant", run_variant)
+    monkeypatch.setattr(study.execute, "run_variant", run_variant)  # what the in-process executor calls
     ds = compare({**TINY, "matrix": {"problem.n_particles": [40, 50, 60]}})
     assert calls == [0, 1]
     assert ds.attrs["status"] == "interrupted"

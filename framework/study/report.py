@@ -1,0 +1,72 @@
+"""Study report: a study Dataset as a text or Markdown table of errors, cost and status."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any, Literal
+
+import numpy as np
+
+from framework.study.dataset import NONE, varied
+
+def _component(cfg: dict, section: str) -> str:
+    table = cfg.get(section)
+    return table["name"] if isinstance(table, dict) else NONE
+
+
+def describe(ds, index: int) -> dict[str, Any]:
+    """Method, solver and N of one variant, read from its resolved config."""
+    cfg = json.loads(str(ds["config"].values[index]))
+    return {"method": _component(cfg, "method"), "solver": _component(cfg, "riemann"),
+            "N": cfg["problem"].get("n_particles", int(ds["n_fluid"].values[index]))}
+
+
+def table(ds, norm: str = "L1", weighted: bool = True, fmt: Literal["text", "markdown"] = "text") -> str:
+    """The study as a table: method, solver, N (+ other varied keys), errors, cost, status."""
+    suffix = "_weighted" if weighted and norm != "Linf" else ""
+    extra = [c for c in varied(ds) if c not in ("method_name", "riemann_name", "problem_n_particles")]
+    header = (["method", "solver", "N"] + extra +
+              [f"{norm} rho", f"{norm} v", f"{norm} p", f"{norm} rho shock", "wall s", "compile s",
+               "particle-steps/s", "steps", "status"])
+    rows = []
+    for i in range(ds.sizes["variant"]):
+        d = describe(ds, i)
+        row = [d["method"], d["solver"], str(d["N"])] + [_cell(ds[c].values[i]) for c in extra]
+        for name in (f"{norm}_density{suffix}", f"{norm}_velocity{suffix}", f"{norm}_pressure{suffix}",
+                     f"{norm}_density_shock{suffix}"):
+            row.append(_num(ds[name].values[i], "{:.3e}"))
+        row += [_num(ds["wall_time"].values[i], "{:.3f}"), _num(ds["compile_time"].values[i], "{:.2f}"),
+                _num(ds["particle_steps_per_second"].values[i], "{:.3g}"), str(int(ds["steps"].values[i])),
+                str(ds["status"].values[i])]
+        rows.append(row)
+    if fmt == "markdown":
+        lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+        lines += ["| " + " | ".join(r) + " |" for r in rows]
+    else:
+        widths = [max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(header)]
+        lines = ["  ".join(h.ljust(w) for h, w in zip(header, widths))]
+        lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
+    failed = [(i, str(ds["message"].values[i])) for i in range(ds.sizes["variant"])
+              if str(ds["status"].values[i]) != "completed"]
+    notes = [f"variant {i} ({ds['label'].values[i]}): {msg}" for i, msg in failed]
+    how = "volume-weighted" if suffix else "per-particle" if norm != "Linf" else "max"
+    lines.append("")
+    lines.append(f"{norm} errors ({how}) at the final time; wall s = measured run without compilation "
+                 f"(compile s = one-step warm-up); executor: {ds.attrs.get('executor', '?')}")
+    lines += notes
+    return "\n".join(lines)
+
+
+def _cell(value) -> str:
+    if isinstance(value, (float, np.floating)):
+        return "none" if not np.isfinite(value) else f"{value:g}"
+    return str(value)
+
+
+def _num(value, spec: str) -> str:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        return "-"
+    return spec.format(value) if math.isfinite(value) else "-"
