@@ -1,7 +1,7 @@
 """Paper-scale black-hole accretion run (Molteni & Bilello Figs. 5-6) for every method.
 
 Runs the ``paper`` preset of the ``black-hole`` problem with each method, stores each
-Dataset, prints the acceptance numbers of issue 7 (``problems.black_hole.summary``)
+Dataset, prints the acceptance numbers (``problems.black_hole.summary``)
 with wall time, particle count and steps, and draws the figures into ``docs/``::
 
     python -m bench.black_hole_paper [--methods gsph-method2,av-sph] [--n-azimuth 256]
@@ -108,7 +108,7 @@ def report(rows: list[dict]) -> str:
                      f"{g('mass_flux_max_deviation', 100):>11.1f} {g('fluid_mass_drift', 100):>10.1f} "
                      f"{g('bookkeeping_residual'):>5.0f}")
     lines.append("")
-    lines.append("targets (issue 7): |r_s error| < 10 %, post-shock |dlambda| < 2 %, mass flux within 5 % "
+    lines.append("targets: |r_s error| < 10 %, post-shock |dlambda| < 2 %, mass flux within 5 % "
                  "of the injection rate (last third of the run); bookkeeping residual 0")
     for row in rows:
         if "error" in row or "shock_radius_error" not in row:
@@ -157,7 +157,7 @@ def main(argv=None) -> int:
     if args.figures:
         import xarray as xr  # noqa: PLC0415
 
-        from problems.black_hole_plots import save_figures  # noqa: PLC0415
+        from problems.black_hole.plots import save_figures  # noqa: PLC0415
 
         runs = {row["label"]: xr.open_dataset(row["path"], engine="netcdf4") for row in rows if "path" in row}
         try:  # opened lazily: the figures read the particles of two snapshots per run

@@ -1,7 +1,7 @@
-"""The black-hole accretion problem (issue 7, simulation part): inflow lattice, buffer
+"""The black-hole accretion problem: inflow lattice, buffer
 rings, sinks, gravity, diagnostics and the bookkeeping of particles entering and leaving.
 
-The reference values come from the analytic solution (``problems.analytic.black_hole``)
+The reference values come from the analytic solution (``problems.black_hole.analytic``)
 through its public functions, or from integrals computed here with scipy, never from
 the problem's own tables.
 """
@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from problems.analytic.black_hole import solve
+from problems.black_hole.analytic import solve
 from problems.black_hole import (BlackHole, BlackHoleParams, measure_shock_radius, potential,
                                  sector_azimuth, steepest_jump_radius, summary)
 from tests.conftest import ROOT
@@ -38,7 +38,7 @@ def radius(x):
 
 # ----------------------------------------------------------------------------- parameters
 def test_import_does_not_load_scipy_xarray_or_matplotlib():
-    code = ("import sys, problems.black_hole, problems.black_hole_plots; "
+    code = ("import sys, problems.black_hole, problems.black_hole.plots; "
             "print(sorted(m for m in ('scipy', 'xarray', 'matplotlib', 'numba') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
     assert out.stdout.strip() == "[]"
@@ -480,7 +480,7 @@ def test_inviscid_control_keeps_the_analytic_branch(inviscid_run, analytic):
 
 def test_figures_are_drawn(steady_run, tmp_path):
     pytest.importorskip("matplotlib")
-    from problems.black_hole_plots import save_figures
+    from problems.black_hole.plots import save_figures
 
     paths = save_figures({"gsph-method2": steady_run}, tmp_path)
     assert len(paths) == 3 and all(p.stat().st_size > 10_000 for p in paths)
@@ -562,7 +562,7 @@ def test_mc_limiter_keeps_the_transonic_zone_adiabatic(shocked_runs, analytic):
 
 def test_pairwise_runs_keep_the_lattice_symmetry_and_windows_end_where_asked(shocked_runs):
     """gsph-pairwise is rotation invariant and the splitting acts on radii only, so the
-    N-fold symmetric start stays symmetric to round-off (grown from 1e-17; docs/black_hole.md:
+    N-fold symmetric start stays symmetric to round-off (grown from 1e-17; docs/reports/2026-12-black-hole.md:
     it breaks at t ~ 600 at N = 120-136). Without splitting the unresolved inner zone breaks
     it before t = 300 (measured A = 0.024). summary(until=) windows the run."""
     for key in (1.5, "mc"):

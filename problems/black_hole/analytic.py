@@ -134,7 +134,6 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy.optimize import brentq
 
 __all__ = [
     "AccretionSolution",
@@ -159,6 +158,14 @@ _SIDES = ("accretion", "subsonic", "supersonic")
 _RTOL = 4.0 * np.finfo(float).eps  # tightest rtol brentq accepts
 # tolerance on the minimum of [A9] below which M = 1 is taken (rounding at a sonic point)
 _SONIC_TOL = 1e-12
+
+
+def _brentq(f, a, b, **options) -> float:
+    """``scipy.optimize.brentq``, imported on the first root find so that importing the
+    problem (and ``gsph list``) does not load scipy."""
+    from scipy.optimize import brentq as root  # noqa: PLC0415
+
+    return root(f, a, b, **options)
 
 
 class NoShockError(ValueError):
@@ -321,7 +328,7 @@ def find_sonic_points(energy: float, angular_momentum: float, gamma: float) -> t
         if f[i] == 0.0:
             radii.append(float(grid[i]))
         elif f[i] * f[i + 1] < 0.0:
-            radii.append(brentq(residual, grid[i], grid[i + 1], xtol=1e-15, rtol=_RTOL))
+            radii.append(_brentq(residual, grid[i], grid[i + 1], xtol=1e-15, rtol=_RTOL))
     if allowed[-1] and f[-1] == 0.0:
         radii.append(float(grid[-1]))
 
@@ -377,7 +384,7 @@ def shock_pre_mach(entropy_ratio: float, gamma: float) -> float:
         hi *= 2.0
         if hi > 1e12:
             raise ValueError(f"entropy_ratio={entropy_ratio!r} needs M_pre > 1e12")
-    return brentq(f, 1.0, hi, xtol=1e-15, rtol=_RTOL)
+    return _brentq(f, 1.0, hi, xtol=1e-15, rtol=_RTOL)
 
 
 # --------------------------------------------------------------------------- branches
@@ -408,7 +415,7 @@ def _mach_scalar(r: float, mdot: float, energy: float, lam: float, n: float, sup
         if abs(y) > 1e4:
             return math.nan
     lo, hi = (y, 0.0) if not supersonic else (0.0, y)
-    return math.exp(brentq(f, lo, hi, xtol=1e-15, rtol=_RTOL))
+    return math.exp(_brentq(f, lo, hi, xtol=1e-15, rtol=_RTOL))
 
 
 def _scalar_out(values: np.ndarray, like):
@@ -598,7 +605,7 @@ def _shock_radii(energy, lam, gamma, r_in, r_out, mdot_out, mach_pre):
     roots = []
     for i in range(grid.size - 1):
         if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] < 0.0:
-            roots.append(brentq(f, grid[i], grid[i + 1], xtol=1e-14, rtol=_RTOL))
+            roots.append(_brentq(f, grid[i], grid[i + 1], xtol=1e-14, rtol=_RTOL))
     return sorted(roots)
 
 
