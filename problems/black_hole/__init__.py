@@ -15,6 +15,8 @@ from problems.black_hole.inflow import ASPECT
 from problems.black_hole.problem import PRESETS, BlackHole, BlackHoleParams, gsph_register
 from problems.black_hole.sector import IMAGE_REACH, SEAM, sector_azimuth, wrap_azimuth
 
+BlackHole.__module__ = __name__  # the plugin's public home: what the registry and pickle name it by
+
 __all__ = ["ASPECT", "ASYMMETRY_ONSET", "AZIMUTHAL_MODES", "IMAGE_REACH", "PRESETS", "SEAM", "BlackHole",
            "BlackHoleParams", "axisymmetric_until", "gsph_register", "measure_shock_radius", "potential",
            "sector_azimuth", "steepest_jump_radius", "summary", "wrap_azimuth"]

@@ -394,7 +394,6 @@ class BlackHole(BlackHoleDiagnostics, Problem):
                            absorbed_mass=self.counters["n_absorbed"] * m)
 
 
-
 @hookimpl
 def gsph_register(registry):
     registry.add_problem(BlackHole)
