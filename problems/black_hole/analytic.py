@@ -1,4 +1,4 @@
-r"""Transonic accretion with a standing shock onto a black hole (flat 2D flow).
+r"""The analytic solution: transonic accretion with a standing shock onto a black hole (flat 2D flow).
 
 The analytic solution behind the paper's second test (its Figs. 5-6, "2D shock
 around a black hole"), which follows Molteni, Toth & Kuznetsov (1999, ApJ 516,

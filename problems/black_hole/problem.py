@@ -1,4 +1,4 @@
-r"""The black-hole problem plugin: parameters, presets, initial particles, gravity and the per-step boundary work.
+r"""The black-hole problem plugin: parameters, presets, initial particles, gravity, per-step boundaries.
 
 Black-hole accretion with a standing shock, the paper's 2D test (its Figs. 5-6). Inviscid
 gas of constant specific angular momentum lambda falls in the disc plane onto a black hole
