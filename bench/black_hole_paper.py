@@ -1,7 +1,7 @@
 """Paper-scale black-hole accretion run (Molteni & Bilello Figs. 5-6) for every method.
 
 Runs the ``paper`` preset of the ``black-hole`` problem with each method, stores each
-Dataset, prints the acceptance numbers of issue 7 (``problems.black_hole.summary``)
+Dataset, prints the acceptance numbers (``problems.black_hole.summary``)
 with wall time, particle count and steps, and draws the figures into ``docs/``::
 
     python -m bench.black_hole_paper [--methods gsph-method2,av-sph] [--n-azimuth 256]

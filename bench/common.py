@@ -21,7 +21,8 @@ VARIANTS = (("av-sph", None, {}),
             ("gsph-method2", "exact", {}), ("gsph-method2", "hllc", {}), ("gsph-method2", "two-shock", {}),
             ("gsph-method2", "hllc", {"axes": "eigen"}), ("gsph-pairwise", "hllc", {}))
 
-#: the issue's reference set-up: standard Sod, N = 720, fixed dt = 1e-4 to t = 0.15 (1500 steps)
+#: the set-up of the performance targets (docs/performance.md): standard Sod, N = 720,
+#: fixed dt = 1e-4 to t = 0.15 (1500 steps)
 SOD_720 = {"problem": {"name": "sod", "preset": "standard", "n_particles": 720},
            "run": {"t_end": 0.15, "dt": 1e-4}}
 
@@ -42,7 +43,7 @@ def config(dimension: int, n: int, method: str, riemann: str | None, options: di
            threads: int | None = None) -> dict:
     """A standard-Sod run of about n particles in 1D or 2D for ``steps`` fixed steps.
 
-    dt = 1e-4 * 720 / (particles along x): the issue's 1D step, scaled with the spacing."""
+    dt = 1e-4 * 720 / (particles along x): the targets' 1D step, scaled with the spacing."""
     if dimension == 1:
         problem = {"name": "sod", "preset": "standard", "n_particles": n}
         along = n

@@ -2,7 +2,7 @@
 
 Sections (all by default, or ``--only``):
 
-- ``targets``  the issue's standard Sod (N = 720, 1500 steps of 1e-4): loop time of
+- ``targets``  the standard Sod of the targets (N = 720, 1500 steps of 1e-4): loop time of
                Method 2 + HLLC and Method 1 + exact, default threads and 2 threads;
 - ``steps``    time per step and per particle-step of each method x solver in 1D
                (N = 720, 1e4, 1e5) and 2D (1e4, 1e5; 1e6 with ``--large``), phase shares;
@@ -181,7 +181,7 @@ _SECTIONS = {"targets": lambda a: run_targets(a.quick), "steps": _steps, "ceilin
 
 # -- targets ------------------------------------------------------------------------------------
 def targets(sections: dict) -> list[dict]:
-    """Each target of issue 6 with its measured value (None where its section did not run)."""
+    """Each performance target (docs/performance.md) with its measured value (None where its section did not run)."""
     rows = []
 
     def add(name, value, limit, unit, better="below", note=""):

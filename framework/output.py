@@ -1,4 +1,4 @@
-"""Run output as an xarray Dataset (schema: DESIGN.md, Output) and atomic netCDF4 I/O."""
+"""Run output as an xarray Dataset (schema: docs/user-guide.md, Output) and atomic netCDF4 I/O."""
 
 from __future__ import annotations
 

@@ -78,7 +78,7 @@ STATES: dict[str, RiemannState] = {
 
 #: Toro's five tests in order, for loops over "the classic tests"
 TORO_TESTS = ("toro-1", "toro-2", "toro-3", "toro-4", "toro-5")
-#: the extreme states added for the stability matrix (issue 8)
+#: the extreme states added for the stability matrix (docs/stability.md)
 EXTREME_TESTS = ("strong-blast-1e5", "strong-blast-1e8", "low-density-region", "mach-30-collision")
 #: every problem of the stability matrix, in table order
 STABILITY_TESTS = TORO_TESTS + ("vacuum-generating",) + EXTREME_TESTS

@@ -1,4 +1,4 @@
-"""Analytic flat-flow black-hole accretion solution (issue 7, analytic part).
+"""Analytic flat-flow black-hole accretion solution.
 
 Invariants, sonic-point conditions and jump conditions are recomputed here from
 the returned M, a, v, Sigma and r with formulas written out in this file, not

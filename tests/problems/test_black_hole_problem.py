@@ -1,4 +1,4 @@
-"""The black-hole accretion problem (issue 7, simulation part): inflow lattice, buffer
+"""The black-hole accretion problem, simulated: inflow lattice, buffer
 rings, sinks, gravity, diagnostics and the bookkeeping of particles entering and leaving.
 
 The reference values come from the analytic solution (``problems.analytic.black_hole``)

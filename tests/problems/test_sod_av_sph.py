@@ -1,4 +1,4 @@
-"""AV-SPH on the paper's Sod problem: plateaus, conservation, output schema (issue 2)."""
+"""AV-SPH on the paper's Sod problem: plateaus, conservation, output schema."""
 
 import json
 

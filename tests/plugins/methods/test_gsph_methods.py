@@ -1,4 +1,4 @@
-"""GSPH Methods 1 and 2 (issue 4) and the pairwise method: Sod plateaus and the paper's claim against AV-SPH,
+"""GSPH Methods 1 and 2 and the pairwise method: Sod plateaus and the paper's claim against AV-SPH,
 bitwise axes equivalence in 1D, null tests on uniform states, Galilean invariance,
 mirror symmetry, the multi-D shock tube, the eigen axes and the missing-side rule."""
 
@@ -350,7 +350,7 @@ def test_standard_sod_converges(method):
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="measured: AV-SPH L1(rho) 0.0077 at N = 720, 0.0078 at 2880; "
                    "an N-independent density bump at the rarefaction head and the summation-density "
-                   "offset of the lattice dominate (issue 4 report)")
+                   "offset of the lattice dominate")
 def test_standard_sod_converges_av_sph():
     coarse = run({**STANDARD, "n_particles": 720}, AV)
     fine = run({**STANDARD, "n_particles": 2880}, AV)

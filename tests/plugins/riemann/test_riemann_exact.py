@@ -118,7 +118,7 @@ def test_paper_sod_star_state():
     assert (round(w.rho_star_left, 5), round(w.rho_star_right, 5), round(w.u_star, 5)) == (0.54355, 0.46251, 0.67910)
     rho, u, p = sample([w.u_star - 1e-9, w.u_star + 1e-9], (1.0, 0.0, 1.0), (0.25, 0.0, 0.175), GAMMA)
     np.testing.assert_allclose(rho, [0.54355, 0.46251], atol=5e-6)
-    # DESIGN.md: at t = 6.081 the shock is near x = 9 and the rarefaction head near x = -7.2
+    # the paper's Sod at t = 6.081: the shock is near x = 9 and the rarefaction head near x = -7.2
     t = STATES["sod-paper"].t_end
     assert w.right == "shock" and round(w.right_speeds[0] * t) == 9
     assert round(w.left_speeds[0] * t, 1) == -7.2
