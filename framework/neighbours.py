@@ -5,7 +5,7 @@ paper's interaction condition (20) with h_ij = (h_i + h_j)/2. The result is a CS
 (``offsets``, ``indices``). Separations use the minimum image on periodic axes
 (``box[k] > 0`` is the period of axis k).
 
-How (docs/performance.md has the measurements behind each choice):
+How (docs/reports/2026-12-performance.md has the measurements behind each choice):
 
 - Cells are sized for the *small* smoothing lengths: from the radius
   R = support * max(h_min, h_max / CELL_SPREAD), CELL_FRACTION R across rows and
