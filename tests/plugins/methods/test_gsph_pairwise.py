@@ -140,8 +140,8 @@ def test_sod_mass_exact_and_energy_drift_small(standard_sod):
 def test_standard_sod_converges():
     """L1(rho) 720 -> 2880 (predictor-corrector): measured 0.00311 -> 0.00251 (x1.24). Two
     N-independent errors cap the ratio (docs/reports/2026-12-paper-reproduction.md): the
-    summation density of the undisturbed lattice (0.00035 of L1 on x < -0.3 at both N) and the start-up error of
-    the left star state; the shock and contact errors halve."""
+    summation density of the undisturbed lattice (0.00035 of L1 on x < -0.3 at both N) and
+    the start-up error of the left star state; the shock and contact errors halve."""
     coarse = run({**STANDARD, "n_particles": 720}, PW, integrator="predictor-corrector")
     fine = run({**STANDARD, "n_particles": 2880}, PW, integrator="predictor-corrector")
     assert coarse.attrs["L1_density"] / fine.attrs["L1_density"] > 1.15
