@@ -10,7 +10,7 @@ of the same method on the undisturbed lattice:
   perturbs each particle's volume by O(jitter) (local density noise of ~13 % for AV-SPH's
   summation density at 0.3), but an L1 norm over 1200 particles averages that noise,
   and the waves' widths (a few h) grow only by a fraction of the spacing; measured ratios
-  0.46 (AV-SPH: its lattice run carries a 5 % summation-density bias, docs/stability.md)
+  0.46 (AV-SPH: its lattice run carries a 5 % summation-density bias, docs/reports/2026-12-stability.md)
   to 1.6 (Method 1).
 - The jittered run's density against the lattice run's profile (interpolated at the
   jittered positions): L1 <= 0.05, i.e. 6 % of the density jump 0.875; measured
@@ -18,8 +18,8 @@ of the same method on the undisturbed lattice:
 - Transverse noise: max |v_y| <= 0.5 max |v_x| (measured 0.06 for Method 2 to 0.24 for
   Method 1, whose pairwise Riemann problems along r_ik feel the disorder directly).
 
-Measured values for jitter 0.1, 0.2, 0.3 and three seeds: docs/stability.md, Particle
-disorder (regenerate with ``python tests/problems/test_particle_disorder.py``).
+Measured values for jitter 0.1, 0.2, 0.3 and three seeds: docs/reports/2026-12-stability.md,
+Particle disorder (regenerate with ``python tests/problems/test_particle_disorder.py``).
 """
 
 from __future__ import annotations
@@ -94,7 +94,7 @@ def test_zero_jitter_is_the_lattice():
     np.testing.assert_array_equal(a.initial_particles().position, b.initial_particles().position)
 
 
-if __name__ == "__main__":  # the measurements quoted in docs/stability.md
+if __name__ == "__main__":  # the measurements quoted in docs/reports/2026-12-stability.md
     print("| method | jitter | seed | steps | L1 rho vs exact | ratio to lattice | L1 rho vs lattice | "
           "L1 v vs exact | max abs v_y / max abs v_x |")
     print("|" + " --- |" * 9)
