@@ -10,7 +10,8 @@ of the same method on the undisturbed lattice:
   perturbs each particle's volume by O(jitter) (local density noise of ~13 % for AV-SPH's
   summation density at 0.3), but an L1 norm over 1200 particles averages that noise,
   and the waves' widths (a few h) grow only by a fraction of the spacing; measured ratios
-  0.46 (AV-SPH: its lattice run carries a 5 % summation-density bias, docs/reports/2026-12-stability.md)
+  0.46 (AV-SPH: its lattice run carries a 5 % summation-density bias,
+  docs/reports/2026-12-stability.md)
   to 1.6 (Method 1).
 - The jittered run's density against the lattice run's profile (interpolated at the
   jittered positions): L1 <= 0.05, i.e. 6 % of the density jump 0.875; measured

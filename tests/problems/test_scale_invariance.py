@@ -10,8 +10,8 @@ act under policy ``floor`` only; these runs use the default ``stop``.
 
 The scale factors 1e-6 and 1e6 are not powers of two, so the scaled and unscaled runs
 differ by round-off from the first step on; the bound 1e-10 (relative to each field's
-largest magnitude) says that round-off is all they differ by. Measured (docs/reports/2026-12-stability.md,
-Scale invariance): fields within 3e-13, time steps within 5e-12 (a step clipped onto a
+largest magnitude) says that round-off is all they differ by. Measured
+(docs/reports/2026-12-stability.md, Scale invariance): fields within 3e-13, time steps within 5e-12 (a step clipped onto a
 snapshot time is the difference of two nearly equal times).
 """
 
@@ -115,7 +115,7 @@ def test_deviation_measure_detects_a_broken_scaling():
     assert max(dev.values()) > 1e-9, dev
 
 
-if __name__ == "__main__":  # print the measured deviations (docs/reports/2026-12-stability.md, Scale invariance)
+if __name__ == "__main__":  # print the measured deviations (docs/reports/2026-12-stability.md)
     for preset, variant, scale, integrator in CASES:
         ref = reference(preset, variant, integrator)
         dev = relative_deviation(framework.run(config(preset, variant, scale, integrator), progress=False), ref, scale)
