@@ -11,8 +11,9 @@ act under policy ``floor`` only; these runs use the default ``stop``.
 The scale factors 1e-6 and 1e6 are not powers of two, so the scaled and unscaled runs
 differ by round-off from the first step on; the bound 1e-10 (relative to each field's
 largest magnitude) says that round-off is all they differ by. Measured
-(docs/reports/2026-12-stability.md, Scale invariance): fields within 3e-13, time steps within 5e-12 (a step clipped onto a
-snapshot time is the difference of two nearly equal times).
+(docs/reports/2026-12-stability.md, Scale invariance): fields within 3e-13, time steps
+within 5e-12 (a step clipped onto a snapshot time is the difference of two nearly equal
+times).
 """
 
 from __future__ import annotations
