@@ -11,7 +11,12 @@
 
 All blocks of one file share a fresh temporary working directory holding copies of the
 repository's ``problems/*.toml`` and ``studies/*.toml``, so ``gsph run problems/sod.toml``
-works and nothing is written into the tree.
+works and nothing is written into the tree. The reports in docs/reports/ are dated records:
+their blocks are not run.
+
+README.md and every page under docs/, reports included, are also read for their links
+(every relative link names an existing file) and for citations the reader cannot follow
+(issue numbers, design notes such as DESIGN.md).
 """
 
 from __future__ import annotations
@@ -177,6 +182,34 @@ def run_file(path: Path, workdir: Path) -> int:
 
 
 DOC_FILES = sorted(DOCS.glob("*.md"))
+#: every page a reader reaches: the README, the reference pages and the reports
+PAGES = [ROOT / "README.md", *sorted(DOCS.rglob("*.md"))]
+#: inline links and images, [text](target) and ![alt](target); the target up to a space or ")"
+LINK = re.compile(r"!?\[[^\]]*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
+#: citations a reader of the docs cannot follow
+UNFOLLOWABLE = re.compile(r"\bissues?\s*#?\d+|(?<![\w&/#])#\d+\b|\bthe issue\b"
+                          r"|\b(?:DESIGN|STYLE)\.md\b|\.\./shared\b", re.IGNORECASE)
+
+
+def page_id(path: Path) -> str:
+    return str(path.relative_to(ROOT))
+
+
+def prose(path: Path) -> list[tuple[int, str]]:
+    """(line number, text) of the lines of a Markdown file outside its fenced code blocks."""
+    fenced = {n for b in code_blocks(path) for n in range(b.line, b.line + b.code.count("\n") + 2)}
+    return [(n, line) for n, line in enumerate(path.read_text().splitlines(), 1) if n not in fenced]
+
+
+def relative_links(path: Path) -> list[tuple[int, str]]:
+    """(line number, target) of each link of ``path`` to a file of the repository."""
+    links = []
+    for number, line in prose(path):
+        for target in LINK.findall(re.sub(r"`[^`]*`", "", line)):
+            if re.match(r"[a-z][a-z0-9+.-]*:", target, re.IGNORECASE) or target.startswith("#"):
+                continue  # an address (https:, mailto:) or an anchor on the same page
+            links.append((number, target))
+    return links
 
 
 @pytest.mark.parametrize("path", DOC_FILES, ids=[p.name for p in DOC_FILES])
@@ -189,6 +222,32 @@ def test_no_run_blocks_are_few_and_justified():
     for b in skipped:
         assert b.no_run, f"{b.where}: a no-run block needs a reason: '{b.language} no-run: <reason>'"
     assert len(skipped) <= MAX_NO_RUN, [b.where for b in skipped]
+
+
+@pytest.mark.parametrize("path", PAGES, ids=[page_id(p) for p in PAGES])
+def test_relative_links_resolve(path):
+    broken = [f"{page_id(path)}:{number}: {target}" for number, target in relative_links(path)
+              if not (path.parent / target.split("#", 1)[0]).exists()]
+    assert not broken, "links to files that do not exist:\n" + "\n".join(broken)
+
+
+@pytest.mark.parametrize("path", PAGES, ids=[page_id(p) for p in PAGES])
+def test_no_issue_numbers_or_design_notes(path):
+    found = [f"{page_id(path)}:{number}: {m.group(0)!r} in {line.strip()!r}"
+             for number, line in enumerate(path.read_text().splitlines(), 1)
+             for m in UNFOLLOWABLE.finditer(line)]
+    assert not found, "say the fact itself instead of citing:\n" + "\n".join(found)
+
+
+def test_link_and_citation_checks_on_a_sample(tmp_path):
+    (tmp_path / "there.md").write_text("x\n")
+    doc = tmp_path / "page.md"
+    doc.write_text("[ok](there.md#a) [gone](missing.md) ![img](there.md) [web](https://example.org) [a](#x)\n"
+                   "`[not](a-link.md)`\n```text\n[in a block](no.md) issue 7\n```\nsee issue 4, #12 and DESIGN.md\n")
+    assert relative_links(doc) == [(1, "there.md#a"), (1, "missing.md"), (1, "there.md")]
+    hits = [m.group(0) for m in UNFOLLOWABLE.finditer(doc.read_text())]
+    assert hits == ["issue 7", "issue 4", "#12", "DESIGN.md"]
+    assert not UNFOLLOWABLE.findall("## Heading\n# 1D shock\ncolour #1f77b4, a known issues list, page.md#2d")
 
 
 def test_the_index_states_the_rules():
