@@ -9,6 +9,7 @@ Instances carry validated parameters; numba work is bound through
 
 from __future__ import annotations
 
+import math
 import types
 import typing
 from dataclasses import dataclass, field
@@ -117,6 +118,10 @@ class Kernel(Component):
     #: W > 0 for r < support * h (checked by the conformance suite, framework.testing);
     #: set False for kernels with negative lobes
     positive: ClassVar[bool] = True
+    #: recommended eta of h = eta (m / rho)^(1/d) per dimension, used when a method sets none
+    eta: ClassVar[dict[int, float]] = {1: 1.2, 2: 1.2, 3: 1.2}
+    #: the eta a config may set with this kernel (closed interval)
+    eta_range: ClassVar[tuple[float, float]] = (0.0, math.inf)
 
     def functions(self, dimension: int) -> tuple[JitFunction, JitFunction]:
         raise NotImplementedError

@@ -138,11 +138,23 @@ class RunConfig(BaseModel):
             if d not in dims:
                 raise ValueError(f"{kind} {cls.name!r} supports dimensions {dims}, "
                                  f"problem {problem.name!r} is {d}D")
+        self._resolve_eta(get_component("kernel", self.kernel["name"]), d)
         if self.run.t_end is None:
             self.run.t_end = float(self.instantiate("problem").default_run()["t_end"])
         if isinstance(self.run.snapshots, list) and max(self.run.snapshots) > self.run.t_end:
             raise ValueError(f"snapshot time {max(self.run.snapshots)} is after t_end = {self.run.t_end}")
         return self
+
+    def _resolve_eta(self, kernel, dimension: int) -> None:
+        """``method.eta`` unset: the kernel's recommendation for the dimension; set: within its ``eta_range``."""
+        if "eta" not in self.method:
+            return
+        eta, (lo, hi) = self.method["eta"], kernel.eta_range
+        if eta is None:
+            self.method["eta"] = kernel.eta[dimension]
+        elif not lo <= eta <= hi:
+            raise ValueError(f"method.eta = {eta:g} is outside the eta_range [{lo:g}, {hi:g}] of "
+                             f"kernel {kernel.name!r}")
 
     def instantiate(self, kind: str):
         section = getattr(self, kind)

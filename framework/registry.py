@@ -24,6 +24,11 @@ ENTRY_POINT_GROUP = "gsph"
 #: entry-point name -> module, exactly as in pyproject.toml's [project.entry-points.gsph]
 BUILTIN_PLUGINS = {
     "kernel.cubic-spline": "plugins.kernels.cubic_spline",
+    "kernel.quintic-spline": "plugins.kernels.quintic_spline",
+    "kernel.wendland-c2": "plugins.kernels.wendland_c2",
+    "kernel.wendland-c4": "plugins.kernels.wendland_c4",
+    "kernel.wendland-c6": "plugins.kernels.wendland_c6",
+    "kernel.gaussian": "plugins.kernels.gaussian",
     "riemann.exact": "plugins.riemann.exact",
     "riemann.hllc": "plugins.riemann.hllc",
     "riemann.hll": "plugins.riemann.hll",

@@ -11,10 +11,11 @@ import math
 
 import numba
 
-from framework.components import JitFunction, Kernel
 from framework.hookspecs import hookimpl
+from plugins.kernels._common import ShapeKernel
 
 SIGMA = {1: 2.0 / 3.0, 2: 10.0 / (7.0 * math.pi), 3: 1.0 / math.pi}
+SIGMA_1, SIGMA_2, SIGMA_3 = SIGMA[1], SIGMA[2], SIGMA[3]
 
 
 @numba.njit(cache=True, inline="always")
@@ -40,47 +41,21 @@ def shape_derivative(q):
 
 
 @numba.njit(cache=True, inline="always")
-def w_1d(r, h):
-    return SIGMA_1 * shape(r / h) / h
+def w(r, h, sigma, d):
+    return sigma * shape(r / h) / h**d
 
 
 @numba.njit(cache=True, inline="always")
-def w_2d(r, h):
-    return SIGMA_2 * shape(r / h) / (h * h)
+def dw(r, h, sigma, d):
+    return sigma * shape_derivative(r / h) / h ** (d + 1)
 
 
-@numba.njit(cache=True, inline="always")
-def w_3d(r, h):
-    return SIGMA_3 * shape(r / h) / (h * h * h)
-
-
-@numba.njit(cache=True, inline="always")
-def dw_1d(r, h):
-    return SIGMA_1 * shape_derivative(r / h) / (h * h)
-
-
-@numba.njit(cache=True, inline="always")
-def dw_2d(r, h):
-    return SIGMA_2 * shape_derivative(r / h) / (h * h * h)
-
-
-@numba.njit(cache=True, inline="always")
-def dw_3d(r, h):
-    return SIGMA_3 * shape_derivative(r / h) / (h * h * h * h)
-
-
-SIGMA_1, SIGMA_2, SIGMA_3 = SIGMA[1], SIGMA[2], SIGMA[3]
-_FUNCTIONS = {1: (w_1d, dw_1d), 2: (w_2d, dw_2d), 3: (w_3d, dw_3d)}
-
-
-class CubicSpline(Kernel):
+class CubicSpline(ShapeKernel):
     name = "cubic-spline"
     description = "Cubic-spline M4 kernel, support 2h (Monaghan & Lattanzio 1985)"
     support = 2.0
-
-    def functions(self, dimension):
-        w, dw = _FUNCTIONS[dimension]
-        return JitFunction(w), JitFunction(dw)
+    sigma = SIGMA
+    jit = (w, dw)
 
 
 @hookimpl

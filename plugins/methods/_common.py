@@ -24,7 +24,8 @@ from framework.neighbours import NeighbourSearch
 
 
 class SPHParams(Params):
-    eta: float = Field(1.2, gt=0, description="h = eta (m / rho)^(1/d)")
+    eta: float | None = Field(None, gt=0, description="h = eta (m / rho)^(1/d); default: the kernel's "
+                              "recommended eta for the dimension")
     density: Literal["summation", "continuity"] = Field(
         "continuity", description="density by summation (15) or by the continuity equation")
     reorder_every: int = Field(
@@ -160,6 +161,7 @@ class SPHMethod(Method):
             bindings["STAR"] = riemann.star_function()
             key = f"{self.name}-{kernel.name}-{riemann.name}-{dimension}d"
         self.dimension, self.gamma, self.support = dimension, float(gamma), kernel.support
+        self.eta = kernel.eta[dimension] if self.params.eta is None else self.params.eta
         self.jit = codegen.bind(key, self.loops + (density_summation,), bindings)
         self.box = np.zeros(3)
 
@@ -181,7 +183,7 @@ class SPHMethod(Method):
             e = state.pressure / ((self.gamma - 1.0) * state.density)
             state.total_energy[:] = e + 0.5 * np.sum(state.velocity**2, axis=1)
         # boundary particles are set here once and then kept
-        f["smoothing_length"][:] = self.params.eta * (f["mass"] / f["density"]) ** (1.0 / self.dimension)
+        f["smoothing_length"][:] = self.eta * (f["mass"] / f["density"]) ** (1.0 / self.dimension)
         equation_of_state(f["velocity"], f["total_energy"], f["density"], self.gamma,
                           np.zeros(len(state), np.bool_), f["internal_energy"], f["pressure"],
                           f["sound_speed"])
@@ -199,7 +201,7 @@ class SPHMethod(Method):
         f = state.fields
         state.sync_images(self.evolved)
         if self.params.density == "summation":
-            smoothing_length(f["mass"], f["density"], self.params.eta, self.dimension, state.fixed,
+            smoothing_length(f["mass"], f["density"], self.eta, self.dimension, state.fixed,
                              f["smoothing_length"])
             state.sync_images(("smoothing_length",))
             self._find_neighbours(state)
@@ -210,7 +212,7 @@ class SPHMethod(Method):
                                        f["sound_speed"])
         else:
             smoothing_length_and_eos(f["velocity"], f["total_energy"], f["mass"], f["density"],
-                                     self.params.eta, self.dimension, self.gamma, state.fixed,
+                                     self.eta, self.dimension, self.gamma, state.fixed,
                                      f["smoothing_length"], f["internal_energy"], f["pressure"],
                                      f["sound_speed"])
             state.sync_images(("smoothing_length",))
