@@ -47,7 +47,7 @@ def w(r, h, sigma, d):
 
 @numba.njit(cache=True, inline="always")
 def dw(r, h, sigma, d):
-    return sigma * shape_derivative(r / h) / h ** (d + 1)
+    return sigma * shape_derivative(r / h) / (h**d * h)
 
 
 class CubicSpline(ShapeKernel):

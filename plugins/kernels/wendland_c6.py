@@ -66,7 +66,7 @@ def w(r, h, sigma, d):
 @numba.njit(cache=True, inline="always")
 def dw(r, h, sigma, d):
     s = 0.5 * r / h
-    return 0.5 * sigma * (shape_1d_derivative(s) if d == 1 else shape_derivative(s)) / h ** (d + 1)
+    return 0.5 * sigma * (shape_1d_derivative(s) if d == 1 else shape_derivative(s)) / (h**d * h)
 
 
 class WendlandC6(WendlandKernel):
