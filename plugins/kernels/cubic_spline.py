@@ -56,6 +56,9 @@ class CubicSpline(ShapeKernel):
     support = 2.0
     sigma = SIGMA
     jit = (w, dw)
+    #: kept at 1.2 (docs/kernels.md); the lattice rules of bench/kernel_eta.py give 1.8, 1.5, 1.6
+    eta = {1: 1.2, 2: 1.2, 3: 1.2}
+    eta_range = (0.9, 2.4)
 
 
 @hookimpl

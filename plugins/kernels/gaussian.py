@@ -58,6 +58,9 @@ class Gaussian(ShapeKernel):
     support = 3.0
     sigma = SIGMA
     jit = (w, dw)
+    #: from the lattice measurements of bench/kernel_eta.py (docs/reports/2026-12-kernel-eta.md)
+    eta = {1: 1.0, 2: 1.0, 3: 1.0}
+    eta_range = (0.8, 2.4)
 
 
 @hookimpl

@@ -66,6 +66,9 @@ class QuinticSpline(ShapeKernel):
     support = 3.0
     sigma = SIGMA
     jit = (w, dw)
+    #: from the lattice measurements of bench/kernel_eta.py (docs/reports/2026-12-kernel-eta.md)
+    eta = {1: 0.8, 2: 1.2, 3: 1.1}
+    eta_range = (0.8, 2.4)
 
 
 @hookimpl

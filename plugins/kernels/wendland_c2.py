@@ -70,6 +70,9 @@ class WendlandC2(WendlandKernel):
     description = "Wendland C2 kernel, support 2h (Wendland 1995; Dehnen & Aly 2012 normalisation)"
     C = {1: 5.0 / 4.0, 2: 7.0 / math.pi, 3: 21.0 / (2.0 * math.pi)}
     jit = (w, dw)
+    #: from the lattice measurements of bench/kernel_eta.py (docs/reports/2026-12-kernel-eta.md)
+    eta = {1: 1.7, 2: 1.6, 3: 1.4}
+    eta_range = (1.2, 2.4)
 
 
 @hookimpl

@@ -73,6 +73,9 @@ class WendlandC4(WendlandKernel):
     description = "Wendland C4 kernel, support 2h (Wendland 1995; Dehnen & Aly 2012 normalisation)"
     C = {1: 3.0 / 2.0, 2: 9.0 / math.pi, 3: 495.0 / (32.0 * math.pi)}
     jit = (w, dw)
+    #: from the lattice measurements of bench/kernel_eta.py (docs/reports/2026-12-kernel-eta.md)
+    eta = {1: 1.4, 2: 1.5, 3: 1.5}
+    eta_range = (1.2, 2.4)
 
 
 @hookimpl

@@ -74,6 +74,9 @@ class WendlandC6(WendlandKernel):
     description = "Wendland C6 kernel, support 2h (Wendland 1995; Dehnen & Aly 2012 normalisation)"
     C = {1: 55.0 / 32.0, 2: 78.0 / (7.0 * math.pi), 3: 1365.0 / (64.0 * math.pi)}
     jit = (w, dw)
+    #: from the lattice measurements of bench/kernel_eta.py (docs/reports/2026-12-kernel-eta.md)
+    eta = {1: 1.4, 2: 1.5, 3: 1.5}
+    eta_range = (1.3, 2.4)
 
 
 @hookimpl
