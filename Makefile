@@ -20,7 +20,7 @@ demo: $(STAMP)
 	$(BIN)/gsph report out/sod_demo.nc
 
 test: $(STAMP)
-	$(BIN)/python -m pip install --quiet --no-deps ./docs/examples/gsph-wendland  # the example plugin (docs/plugins.md)
+	$(BIN)/python -m pip install --quiet --no-deps ./docs/examples/gsph-lucy  # the example plugin (docs/plugins.md)
 	$(BIN)/python -m pytest
 
 bench: $(STAMP)

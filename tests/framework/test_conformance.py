@@ -37,8 +37,8 @@ from plugins.riemann.pvrs import PVRS
 from problems.sod import Sod
 from tests.conftest import ROOT
 
-EXAMPLE = ROOT / "docs" / "examples" / "gsph-wendland"
-INSTALL_HINT = "make test installs it (or: pip install --no-deps ./docs/examples/gsph-wendland)"
+EXAMPLE = ROOT / "docs" / "examples" / "gsph-lucy"
+INSTALL_HINT = "make test installs it (or: pip install --no-deps ./docs/examples/gsph-lucy)"
 
 
 # -- the fixtures cover the registry -------------------------------------------------------------
@@ -226,38 +226,38 @@ def _env() -> dict:
 
 def test_example_plugin_installed_and_current():
     try:
-        dist = importlib.metadata.distribution("gsph-wendland")
+        dist = importlib.metadata.distribution("gsph-lucy")
     except importlib.metadata.PackageNotFoundError:
-        pytest.fail(f"the example plugin gsph-wendland is not installed: {INSTALL_HINT}", pytrace=False)
-    installed = Path(dist.locate_file("gsph_wendland.py"))
-    assert installed.read_text() == (EXAMPLE / "gsph_wendland.py").read_text(), (
-        f"the installed gsph_wendland.py ({installed}) differs from docs/examples: {INSTALL_HINT}")
-    assert "wendland-c2" in {case.name for case in component_cases("kernel")}, INSTALL_HINT
+        pytest.fail(f"the example plugin gsph-lucy is not installed: {INSTALL_HINT}", pytrace=False)
+    installed = Path(dist.locate_file("gsph_lucy.py"))
+    assert installed.read_text() == (EXAMPLE / "gsph_lucy.py").read_text(), (
+        f"the installed gsph_lucy.py ({installed}) differs from docs/examples: {INSTALL_HINT}")
+    assert "lucy" in {case.name for case in component_cases("kernel")}, INSTALL_HINT
 
 
 def test_example_plugin_listed_with_description_and_origin(gsph):
     res = gsph("list")
     assert res.returncode == 0, res.stderr
-    line = next((l for l in res.stdout.splitlines() if "wendland-c2" in l), None)
-    assert line is not None, f"gsph list does not show wendland-c2: {INSTALL_HINT}"
-    assert "Wendland C2 kernel, support 2h (Wendland 1995; Dehnen & Aly 2012 normalisation)" in line
-    assert line.rstrip().endswith("[gsph-wendland (gsph_wendland)]")
+    line = next((l for l in res.stdout.splitlines() if "lucy" in l), None)
+    assert line is not None, f"gsph list does not show lucy: {INSTALL_HINT}"
+    assert "Lucy quartic kernel, support 2h (Lucy 1977)" in line
+    assert line.rstrip().endswith("[gsph-lucy (gsph_lucy)]")
 
 
 def test_example_plugin_in_a_study():
-    """A kernel comparison study: the Wendland kernel is as accurate as the cubic spline on Sod."""
+    """A kernel comparison study: Lucy's kernel is as accurate as the cubic spline on Sod."""
     ds = framework.compare({
         "study": {"name": "kernels", "grid": 0, "particles": False},
         "base": {"problem": {"name": "sod", "n_particles": 200}, "method": "gsph-method2", "riemann": "hllc",
                  "run": {"snapshots": 1}},
-        "matrix": {"kernel": ["cubic-spline", "wendland-c2"]},
+        "matrix": {"kernel": ["cubic-spline", "lucy"]},
     })
-    assert list(ds["kernel_name"].values) == ["cubic-spline", "wendland-c2"]
+    assert list(ds["kernel_name"].values) == ["cubic-spline", "lucy"]
     assert list(ds["status"].values) == ["completed", "completed"]
-    cubic, wendland = (float(v) for v in ds["L1_density_weighted"].values)
-    assert 0.0 < wendland < 0.02 and abs(wendland / cubic - 1) < 0.2
+    cubic, lucy = (float(v) for v in ds["L1_density_weighted"].values)
+    assert 0.0 < lucy < 0.02 and abs(lucy / cubic - 1) < 0.2
     runs = [__import__("json").loads(str(c)) for c in ds["config"].values]
-    assert runs[1]["kernel"] == {"name": "wendland-c2"}
+    assert runs[1]["kernel"] == {"name": "lucy"}
 
 
 def _wheel_without_isolation() -> bool:
@@ -288,10 +288,10 @@ def test_install_then_uninstall_in_a_throwaway_venv(tmp_path):
     shadow.mkdir()
     here = Path(sysconfig.get_paths()["purelib"])
     for entry in here.iterdir():
-        if not entry.name.lower().replace("-", "_").startswith("gsph_wendland"):
+        if not entry.name.lower().replace("-", "_").startswith("gsph_lucy"):
             (shadow / entry.name).symlink_to(entry)
     (site / "gsph-test-shadow.pth").write_text(f"{ROOT}\n{shadow}\n")
-    source = tmp_path / "gsph-wendland"
+    source = tmp_path / "gsph-lucy"
     shutil.copytree(EXAMPLE, source, ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"))
     env = {**_env(), "PYTHONNOUSERSITE": "1"}
     env.pop("VIRTUAL_ENV", None)
@@ -300,7 +300,7 @@ def test_install_then_uninstall_in_a_throwaway_venv(tmp_path):
         res = subprocess.run([str(python), "-m", "framework.cli", "list"], capture_output=True, text=True,
                              env=env, timeout=300)
         assert res.returncode == 0 and "cubic-spline" in res.stdout, res.stderr
-        return next((l for l in res.stdout.splitlines() if "wendland-c2" in l), "")
+        return next((l for l in res.stdout.splitlines() if "lucy" in l), "")
 
     assert listed() == ""
     install = [str(python), "-m", "pip", "install", "--quiet", "--no-deps", "--no-input", str(source)]
@@ -308,11 +308,11 @@ def test_install_then_uninstall_in_a_throwaway_venv(tmp_path):
         install.insert(-1, "--no-build-isolation")
     res = subprocess.run(install, capture_output=True, text=True, env=env, timeout=600)
     assert res.returncode == 0, res.stdout + res.stderr
-    assert (site / "gsph_wendland.py").exists()
+    assert (site / "gsph_lucy.py").exists()
     line = listed()
-    assert "Wendland C2 kernel" in line and line.rstrip().endswith("[gsph-wendland (gsph_wendland)]")
-    res = subprocess.run([str(python), "-m", "pip", "uninstall", "--yes", "gsph-wendland"],
+    assert "Lucy quartic kernel" in line and line.rstrip().endswith("[gsph-lucy (gsph_lucy)]")
+    res = subprocess.run([str(python), "-m", "pip", "uninstall", "--yes", "gsph-lucy"],
                          capture_output=True, text=True, env=env, timeout=300)
     assert res.returncode == 0, res.stdout + res.stderr
-    assert not (site / "gsph_wendland.py").exists()
+    assert not (site / "gsph_lucy.py").exists()
     assert listed() == ""

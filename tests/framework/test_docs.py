@@ -286,7 +286,7 @@ def test_reference_update_replaces_only_the_regions():
 
 def test_plugin_walkthrough_shows_the_example_package_verbatim():
     codes = [b.code for b in code_blocks(DOCS / "plugins.md")]
-    package = DOCS / "examples" / "gsph-wendland"
-    for name in ("pyproject.toml", "gsph_wendland.py"):
+    package = DOCS / "examples" / "gsph-lucy"
+    for name in ("pyproject.toml", "gsph_lucy.py"):
         assert (package / name).read_text() in codes, (
-            f"docs/plugins.md must show docs/examples/gsph-wendland/{name} verbatim in one code block")
+            f"docs/plugins.md must show docs/examples/gsph-lucy/{name} verbatim in one code block")
