@@ -30,6 +30,10 @@ BAD = {
     "times as strings": ('snapshots = 2', 'snapshots = ["0.05"]', "run.snapshots"),
     "a boolean among the times": ('snapshots = 2', 'snapshots = [0.05, true]', "run.snapshots"),
     "domain as strings": ('n_particles = 100', 'n_particles = 100\ndomain = ["-0.5", 0.5]', "problem.domain"),
+    "unknown kernel": ('[run]', '[kernel]\nname = "magic-kernel"\n[run]', "kernel"),
+    "eta above the kernel's range": ('name = "av-sph"', 'name = "av-sph"\neta = 5.0', "method.eta"),
+    "eta below the kernel's range": ('name = "av-sph"', 'name = "av-sph"\neta = 1.0\n[kernel]\nname = "wendland-c6"',
+                                     "method.eta"),
 }
 
 
