@@ -372,7 +372,7 @@ BAD_OVERRIDES = [  # (override, text the message names)
     ("bogus.key=1", "bogus"), ("run.cfl.x=1", "cfl"), ("method.name=nope", "unknown method"),
     ("riemann.name=nope", "unknown riemann"), ("problem=5", "problem"), ("method.axes=diagonal", "method.axes"),
     ("run.on_instability=explode", "run.on_instability"), ("problem.preset=toro-9", "unknown preset"),
-    ("run.extra=1", "run.extra"), ("kernel.name=gaussian", "unknown kernel"), ("problem.gamma=1", "problem.gamma"),
+    ("run.extra=1", "run.extra"), ("kernel.name=magic-kernel", "unknown kernel"), ("problem.gamma=1", "problem.gamma"),
     ("problem.left.density=0", "problem.left.density"), ("run.dt_min_fraction=1", "run.dt_min_fraction"),
 ]
 

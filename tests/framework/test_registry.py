@@ -27,8 +27,8 @@ def test_every_builtin_loads_and_registers():
 
 def test_unknown_name_lists_valid_ones():
     with pytest.raises(UnknownComponentError) as err:
-        get_registry().get("kernel", "gaussian")
-    assert "cubic-spline" in str(err.value) and "'gaussian'" in str(err.value)
+        get_registry().get("kernel", "magic-kernel")
+    assert "cubic-spline" in str(err.value) and "'magic-kernel'" in str(err.value)
 
 
 def test_unknown_kind():
