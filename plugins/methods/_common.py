@@ -18,9 +18,13 @@ import numpy as np
 from pydantic import Field
 
 from framework import codegen
-from framework.codegen import W
+from framework.codegen import DW, W
 from framework.components import Method, Params
 from framework.neighbours import NeighbourSearch
+
+
+#: det(E_i) below this (E_i = I for a full, regular neighbourhood): E_i is treated as singular
+DET_MIN = 1e-2
 
 
 class SPHParams(Params):
@@ -102,6 +106,100 @@ def _root(ratio, dimension):
     if dimension == 2:
         return math.sqrt(ratio)
     return ratio ** (1.0 / dimension)
+
+
+class GradientParams(Params):
+    """The pair-force gradient of the methods that offer the linearly exact one."""
+
+    gradient: Literal["kernel", "linear-exact"] = Field(
+        "linear-exact", description="pair-force gradient: the kernel's grad_i W_ik, or its linearly exact "
+        "form E_i^-T grad_i W_ik with E_i = sum_k (m_k/rho_k) (r_k - r_i) (x) grad_i W_ik")
+
+
+def correction_matrices(x, m, rho, h, offsets, indices, box, corr):
+    """corr[i] = E_i^-1, E_i = sum_k (m_k/rho_k) (r_k - r_i) (x) grad_i W_ik, for every particle
+    (the fixed ones too: they are neighbours); the identity where det E_i < DET_MIN. A linear
+    q = c . r gives sum_k (m_k/rho_k) (q_k - q_i) grad_i W_ik = E_i^T c exactly."""
+    n, d = x.shape
+    for i in numba.prange(n):
+        for a in range(d):
+            for b in range(d):
+                corr[i, a, b] = 0.0
+        for jj in range(offsets[i], offsets[i + 1]):
+            k = indices[jj]
+            s0, s1, s2 = separation(x, i, k, box)  # r_k - r_i
+            r = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
+            if r == 0.0:
+                continue
+            f = -m[k] / rho[k] * DW(r, 0.5 * (h[i] + h[k])) / r  # V_k grad_i W_ik = f (r_k - r_i)
+            for a in range(d):
+                sa = s0 if a == 0 else (s1 if a == 1 else s2)
+                corr[i, a, 0] += sa * f * s0
+                if d > 1:
+                    corr[i, a, 1] += sa * f * s1
+                if d > 2:
+                    corr[i, a, 2] += sa * f * s2
+        invert(corr, i, d)
+
+
+@numba.njit(cache=True, inline="always")
+def invert(mat, i, d):
+    """mat[i] <- mat[i]^-1 (d x d, cofactors), or the identity when det < DET_MIN."""
+    if d == 1:
+        det = mat[i, 0, 0]
+        mat[i, 0, 0] = 1.0 / det if det >= DET_MIN else 1.0
+        return
+    if d == 2:
+        a, b, c, e = mat[i, 0, 0], mat[i, 0, 1], mat[i, 1, 0], mat[i, 1, 1]
+        det = a * e - b * c
+        if det < DET_MIN:
+            a, b, c, e, det = 1.0, 0.0, 0.0, 1.0, 1.0
+        mat[i, 0, 0], mat[i, 0, 1], mat[i, 1, 0], mat[i, 1, 1] = e / det, -b / det, -c / det, a / det
+        return
+    a00, a01, a02 = mat[i, 0, 0], mat[i, 0, 1], mat[i, 0, 2]
+    a10, a11, a12 = mat[i, 1, 0], mat[i, 1, 1], mat[i, 1, 2]
+    a20, a21, a22 = mat[i, 2, 0], mat[i, 2, 1], mat[i, 2, 2]
+    c00, c01, c02 = a11 * a22 - a12 * a21, a12 * a20 - a10 * a22, a10 * a21 - a11 * a20
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    if det < DET_MIN:
+        for a in range(3):
+            for b in range(3):
+                mat[i, a, b] = 1.0 if a == b else 0.0
+        return
+    mat[i, 0, 0], mat[i, 1, 0], mat[i, 2, 0] = c00 / det, c01 / det, c02 / det
+    mat[i, 0, 1] = (a02 * a21 - a01 * a22) / det
+    mat[i, 1, 1] = (a00 * a22 - a02 * a20) / det
+    mat[i, 2, 1] = (a01 * a20 - a00 * a21) / det
+    mat[i, 0, 2] = (a01 * a12 - a02 * a11) / det
+    mat[i, 1, 2] = (a02 * a10 - a00 * a12) / det
+    mat[i, 2, 2] = (a00 * a11 - a01 * a10) / det
+
+
+@numba.njit(cache=True, inline="always")
+def corrected(corr, i, g0, g1, g2, d):
+    """E_i^-T g: the linearly exact form of the kernel gradient g = grad_i W_ik."""
+    c0 = corr[i, 0, 0] * g0
+    c1 = c2 = 0.0
+    if d > 1:
+        c0 += corr[i, 1, 0] * g1
+        c1 = corr[i, 0, 1] * g0 + corr[i, 1, 1] * g1
+    if d > 2:
+        c0 += corr[i, 2, 0] * g2
+        c1 += corr[i, 2, 1] * g2
+        c2 = corr[i, 0, 2] * g0 + corr[i, 1, 2] * g1 + corr[i, 2, 2] * g2
+    return c0, c1, c2
+
+
+@numba.njit(cache=True, inline="always")
+def row_dot(a, i, b0, b1, b2):
+    """a[i] . b for a vector b padded to 3 components."""
+    d = a.shape[1]
+    out = a[i, 0] * b0
+    if d > 1:
+        out += a[i, 1] * b1
+    if d > 2:
+        out += a[i, 2] * b2
+    return out
 
 
 @numba.njit(cache=True, inline="always")
@@ -222,6 +320,18 @@ class SPHMethod(Method):
         if search is None:
             search = self.search = NeighbourSearch(self.support, self.box[: self.dimension])
         self.neighbours = search(state.position, state.smoothing_length)
+
+    def correction(self, state) -> tuple[np.ndarray, bool]:
+        """(corr, linear_exact): the matrices E_i^-1 of :func:`correction_matrices` when the
+        method's ``gradient`` is "linear-exact" (else an unused placeholder)."""
+        n, d = len(state), self.dimension
+        if getattr(self.params, "gradient", "kernel") != "linear-exact":
+            return self.work("corr", (1, d, d)), False
+        f, nb = state.fields, self.neighbours
+        corr = self.work("corr", (n, d, d))
+        self.jit.correction_matrices(f["position"], f["mass"], f["density"], f["smoothing_length"],
+                                     nb.offsets, nb.indices, self.box, corr)
+        return corr, True
 
     def work(self, name: str, shape: tuple[int, ...]) -> np.ndarray:
         """A scratch array kept between calls (reallocated when the shape changes)."""

@@ -23,11 +23,12 @@ from pydantic import Field
 
 from framework.codegen import DW
 from framework.hookspecs import hookimpl
-from plugins.methods._common import SPHMethod, SPHParams, min_or_nan, separation, store_rates
+from plugins.methods._common import (GradientParams, SPHMethod, SPHParams, corrected, correction_matrices,
+                                     min_or_nan, row_dot, separation, store_rates)
 
 
 def av_sph_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box,
-                 alpha, beta, epsilon, paper_energy, acc, dU, drho, dt_i):
+                 alpha, beta, epsilon, paper_energy, corr, linear_exact, acc, dU, drho, dt_i):
     """Rates (12)-(14) with artificial viscosity; returns min_i dt_i for cfl = 1
     (``dt_i``: scratch, inf for the fixed particles)."""
     n, d = x.shape
@@ -56,24 +57,24 @@ def av_sph_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box,
                     mu = h_ik * vr / (r * r + epsilon * h_ik * h_ik)
                     mu_max = max(mu_max, -mu)
                     pi_ik = (-alpha * 0.5 * (c[i] + c[j]) * mu + beta * mu * mu) / (0.5 * (rho[i] + rho[j]))
-                f = m[j] * (p[i] / (rho[i] * rho[i]) + p[j] / (rho[j] * rho[j]) + pi_ik)
-                a0 -= f * g0
-                a1 -= f * g1
-                a2 -= f * g2
-                vi_g = v[i, 0] * g0  # v_i . grad_i W_ik
-                vk_g = v[j, 0] * g0  # v_k . grad_i W_ik
-                if d > 1:
-                    vi_g += v[i, 1] * g1
-                    vk_g += v[j, 1] * g1
-                if d > 2:
-                    vi_g += v[i, 2] * g2
-                    vk_g += v[j, 2] * g2
+                if linear_exact:  # i's terms take E_i^-T grad_i W_ik, k's terms E_k^-T grad_i W_ik
+                    gi0, gi1, gi2 = corrected(corr, i, g0, g1, g2, d)
+                    gk0, gk1, gk2 = corrected(corr, j, g0, g1, g2, d)
+                else:
+                    gi0, gi1, gi2 = gk0, gk1, gk2 = g0, g1, g2
+                wi, wk = m[j] * p[i] / (rho[i] * rho[i]), m[j] * p[j] / (rho[j] * rho[j])
+                wv = 0.5 * m[j] * pi_ik
+                a0 -= wi * gi0 + wk * gk0 + wv * (gi0 + gk0)
+                a1 -= wi * gi1 + wk * gk1 + wv * (gi1 + gk1)
+                a2 -= wi * gi2 + wk * gk2 + wv * (gi2 + gk2)
+                vi_gi, vk_gi = row_dot(v, i, gi0, gi1, gi2), row_dot(v, j, gi0, gi1, gi2)
+                vi_gk, vk_gk = row_dot(v, i, gk0, gk1, gk2), row_dot(v, j, gk0, gk1, gk2)
                 if paper_energy:  # (14) as printed
-                    flux = (p[i] * vi_g + p[j] * vk_g) / (rho[i] * rho[j])
+                    flux = m[j] * (p[i] * vi_gi + p[j] * vk_gk) / (rho[i] * rho[j])
                 else:  # the total-energy partner of (13) (Monaghan 1997)
-                    flux = p[i] * vk_g / (rho[i] * rho[i]) + p[j] * vi_g / (rho[j] * rho[j])
-                du -= m[j] * (flux + 0.5 * pi_ik * (vi_g + vk_g))
-                dr += m[j] / rho[j] * (w0 * g0 + w1 * g1 + w2 * g2)
+                    flux = wi * vk_gi + wk * vi_gk
+                du -= flux + 0.5 * wv * (vi_gi + vk_gi + vi_gk + vk_gk)
+                dr += m[j] / rho[j] * (vi_gi - vk_gi)
             v2 = 0.0
             for k in range(d):
                 v2 += v[i, k] * v[i, k]
@@ -82,7 +83,7 @@ def av_sph_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box,
     return min_or_nan(dt_i)
 
 
-class AVParams(SPHParams):
+class AVParams(SPHParams, GradientParams):
     density: Literal["summation", "continuity"] = "summation"
     alpha: float = Field(1.0, ge=0, description="linear artificial-viscosity coefficient")
     beta: float = Field(2.0, ge=0, description="quadratic (von Neumann-Richtmyer) coefficient")
@@ -96,7 +97,7 @@ class AVSPH(SPHMethod):
     name = "av-sph"
     description = "Standard SPH (12)-(15) with Monaghan artificial viscosity (Monaghan 1992)"
     Params = AVParams
-    loops = (av_sph_rates,)
+    loops = (av_sph_rates, correction_matrices)
 
     def derivatives(self, state):
         f, nb, prm = state.fields, self.neighbours, self.params
@@ -104,10 +105,12 @@ class AVSPH(SPHMethod):
         drho = state.rates.get("density")
         if drho is None:
             drho = self.work("drho", (n,))
+        corr, linear_exact = self.correction(state)
         return self.jit.av_sph_rates(
             f["position"], f["velocity"], f["mass"], f["density"], f["pressure"], f["sound_speed"],
             f["smoothing_length"], state.fixed, nb.offsets, nb.indices, self.box,
-            prm.alpha, prm.beta, prm.epsilon, prm.energy == "paper", state.rates["velocity"],
+            prm.alpha, prm.beta, prm.epsilon, prm.energy == "paper", corr, linear_exact,
+            state.rates["velocity"],
             state.rates["total_energy"], drho, self.work("dt", (n,)))
 
 

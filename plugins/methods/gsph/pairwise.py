@@ -47,7 +47,8 @@ from pydantic import Field
 
 from framework.codegen import DW, STAR
 from framework.hookspecs import hookimpl
-from plugins.methods._common import min_or_nan, separation, store_rates
+from plugins.methods._common import (GradientParams, corrected, correction_matrices, min_or_nan, row_dot,
+                                     separation, store_rates)
 from plugins.methods.gsph.base import GSPHMethod, GSPHParams, axis_component
 
 #: gradient fields: rho, p, then the velocity components
@@ -169,8 +170,8 @@ def midpoint_states(q_i, q_k, up_i, up_k, second_order, limiter):
             q_k - 0.5 * limited(up_k - delta, delta, limiter))
 
 
-def pairwise_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box, gamma, grad, second_order,
-                   limiter, continuity, acc, dU, drho, dt_i):
+def pairwise_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box, gamma, grad, corr, second_order,
+                   limiter, linear_exact, continuity, acc, dU, drho, dt_i):
     """Rates of the module docstring; returns the time-step limit for cfl = 1
     (``dt_i``: scratch, inf for the fixed particles)."""
     n, d = x.shape
@@ -208,19 +209,33 @@ def pairwise_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box, gamma, g
                                            second_order, limiter)
                 p_star, u_star = STAR(rho_l, u_l, p_l, rho_r, u_r, p_r, gamma)
                 dw = -DW(r, 0.5 * (h[i] + h[k]))  # grad_i W_ik = dw e (DW < 0 inside the support)
-                f = m[k] * p_star * (1.0 / (rho[i] * rho[i]) + 1.0 / (rho[k] * rho[k])) * dw
-                a0 -= f * e0
-                a1 -= f * e1
-                a2 -= f * e2
-                du -= f * u_star
-                if continuity:  # (12): rho_i sum_k (m_k/rho_k) (v_i - v_k) . grad_i W_ik
-                    dr += m[k] / rho[k] * (u_i - u_k) * dw
+                if linear_exact:  # (E_i^-T / rho_i^2 + E_k^-T / rho_k^2) grad_i W_ik, v* in full
+                    gi0, gi1, gi2 = corrected(corr, i, dw * e0, dw * e1, dw * e2, d)
+                    gk0, gk1, gk2 = corrected(corr, k, dw * e0, dw * e1, dw * e2, d)
+                    wi, wk = m[k] * p_star / (rho[i] * rho[i]), m[k] * p_star / (rho[k] * rho[k])
+                    f0, f1, f2 = wi * gi0 + wk * gk0, wi * gi1 + wk * gk1, wi * gi2 + wk * gk2
+                    a0 -= f0
+                    a1 -= f1
+                    a2 -= f2
+                    # F . v* with v* = u* e + the pair-mean transverse velocity (symmetric in i, k)
+                    du -= ((u_star - 0.5 * (u_i + u_k)) * (f0 * e0 + f1 * e1 + f2 * e2)
+                           + 0.5 * (row_dot(v, i, f0, f1, f2) + row_dot(v, k, f0, f1, f2)))
+                    if continuity:
+                        dr += m[k] / rho[k] * (row_dot(v, i, gi0, gi1, gi2) - row_dot(v, k, gi0, gi1, gi2))
+                else:
+                    f = m[k] * p_star * (1.0 / (rho[i] * rho[i]) + 1.0 / (rho[k] * rho[k])) * dw
+                    a0 -= f * e0
+                    a1 -= f * e1
+                    a2 -= f * e2
+                    du -= f * u_star
+                    if continuity:  # (12): rho_i sum_k (m_k/rho_k) (v_i - v_k) . grad_i W_ik
+                        dr += m[k] / rho[k] * (u_i - u_k) * dw
             dt_i[i] = h[i] / v_sig
         store_rates(i, a0, a1, a2, du, rho[i] * dr, acc, dU, drho)
     return min_or_nan(dt_i)
 
 
-class PairwiseParams(GSPHParams):
+class PairwiseParams(GSPHParams, GradientParams):
     density: Literal["summation", "continuity"] = "summation"
     order: Literal[1, 2] = Field(
         2, description="1: the particles' own states; 2: limited linear reconstruction at the pair midpoint")
@@ -233,7 +248,7 @@ class GSPHPairwise(GSPHMethod):
     description = ("Godunov SPH with a Riemann problem per pair and central forces, first or second "
                    "order (after Inutsuka 2002; conserves angular momentum)")
     Params = PairwiseParams
-    loops = (pairwise_gradients, pairwise_rates)
+    loops = (pairwise_gradients, pairwise_rates, correction_matrices)
     #: second order in time for a second-order method; on Sod it matches Euler's error at
     #: equal cost (cfl 0.6 against 0.3), and gravity sources need it (docs/theory.md)
     default_integrator = "predictor-corrector"
@@ -245,10 +260,11 @@ class GSPHPairwise(GSPHMethod):
         if prm.order == 2:
             self.jit.pairwise_gradients(f["position"], f["velocity"], f["mass"], f["density"], f["pressure"],
                                         f["smoothing_length"], nb.offsets, nb.indices, self.box, grad)
+        corr, linear_exact = self.correction(state)
         return self.jit.pairwise_rates(
             f["position"], f["velocity"], f["mass"], f["density"], f["pressure"], f["sound_speed"],
-            f["smoothing_length"], state.fixed, nb.offsets, nb.indices, self.box, self.gamma, grad,
-            prm.order == 2, LIMITERS[prm.limiter], prm.density == "continuity",
+            f["smoothing_length"], state.fixed, nb.offsets, nb.indices, self.box, self.gamma, grad, corr,
+            prm.order == 2, LIMITERS[prm.limiter], linear_exact, prm.density == "continuity",
             state.rates["velocity"], state.rates["total_energy"], self.density_rate(state),
             self.work("dt", (n,)))
 

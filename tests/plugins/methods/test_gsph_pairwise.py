@@ -58,7 +58,9 @@ def test_gradients_are_exact_for_linear_fields(dimension):
 @pytest.mark.parametrize("method", VARIANTS, ids=IDS)
 @pytest.mark.parametrize("dimension", [2, 3])
 def test_momentum_angular_momentum_and_energy_are_conserved(method, dimension):
-    m = bound_method(method, dimension)
+    """With the kernel gradient the pair forces are central (the linearly exact gradient's
+    are not: tests/plugins/methods/test_linear_exact_gradient.py)."""
+    m = bound_method({**method, "gradient": "kernel"}, dimension)
     state = cloud(dimension)
     dt, acc, du = rates(m, state)
     mass, x = state.mass, state.position
