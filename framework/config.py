@@ -18,8 +18,9 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from framework.components import NumbersOnly
 from framework.registry import UnknownComponentError, get_component
 
-#: component used when a config names none (the integrator: the method's ``default_integrator``)
-DEFAULTS = {"method": "gsph-method2", "kernel": "cubic-spline", "riemann": "hllc"}
+#: component used when a config names none (kernel and integrator: the method's
+#: ``default_kernel`` and ``default_integrator``)
+DEFAULTS = {"method": "gsph-method2", "riemann": "hllc"}
 
 
 class ConfigError(ValueError):
@@ -117,11 +118,12 @@ class RunConfig(BaseModel):
             return data  # reported by the method validator
         uses = "riemann" in method_cls.requires
         data = dict(data)
-        integrator = data.get("integrator")
-        if integrator is None:
-            data["integrator"] = {"name": method_cls.default_integrator}
-        elif isinstance(integrator, dict) and "name" not in integrator:
-            data["integrator"] = {"name": method_cls.default_integrator, **integrator}
+        for kind in ("integrator", "kernel"):
+            section, default = data.get(kind), getattr(method_cls, f"default_{kind}")
+            if section is None:
+                data[kind] = {"name": default}
+            elif isinstance(section, dict) and "name" not in section:
+                data[kind] = {"name": default, **section}
         if uses:  # an absent section means the default solver; `false`, 0, [] are errors
             data["riemann"] = {} if data.get("riemann") is None else data["riemann"]
         elif data.get("riemann") is not None:

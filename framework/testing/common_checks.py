@@ -28,8 +28,10 @@ def pairing() -> dict:
     """The partners a component is paired with in the run checks: each method with one
     solver, each solver, kernel and integrator with one method (one numba compile each)."""
     from framework.config import DEFAULTS  # noqa: PLC0415
+    from framework.registry import get_component  # noqa: PLC0415
 
-    return {"method": DEFAULTS["method"], "riemann": DEFAULTS["riemann"], "kernel": DEFAULTS["kernel"],
+    kernel = get_component("method", DEFAULTS["method"]).default_kernel
+    return {"method": DEFAULTS["method"], "riemann": DEFAULTS["riemann"], "kernel": kernel,
             "integrator": PAIRED_INTEGRATOR}
 
 

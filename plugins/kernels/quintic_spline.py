@@ -66,8 +66,10 @@ class QuinticSpline(ShapeKernel):
     support = 3.0
     sigma = SIGMA
     jit = (w, dw)
-    #: from the lattice measurements of bench/kernel_eta.py (docs/reports/2026-12-kernel-eta.md)
-    eta = {1: 0.8, 2: 1.2, 3: 1.1}
+    #: 2D, 3D: the lattice measurements of bench/kernel_eta.py (docs/reports/2026-12-kernel-eta.md);
+    #: 1D: 1.0 from the Sod runs (docs/discretisation.md): the lattice rule's 0.8 keeps a 4e-4
+    #: summation-density bias, 1.0 has none and L1(rho) changes < 10 % over 0.9-1.1
+    eta = {1: 1.0, 2: 1.2, 3: 1.1}
     eta_range = (0.8, 2.4)
 
 
