@@ -36,7 +36,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="override a config value, e.g. --set method.axes=eigen (repeatable)")
     r.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar (default: only on a terminal)")
-    sub.add_parser("list", help="list registered components with their descriptions and origins")
+    sub.add_parser("list", help="list registered components with their descriptions and plugins")
     _add_study_commands(sub)
     _add_bench_command(sub)
     return p
@@ -126,7 +126,7 @@ def _list(args) -> int:
     for kind in KINDS:
         print(f"{kind}:")
         for name, cls in registry.items(kind):
-            print(f"  {name:<22} {cls.description}  [{cls.origin}]")
+            print(f"  {name:<22} {cls.description}  [{registry.plugin(kind, name)}]")
     return 0
 
 

@@ -1,16 +1,20 @@
-"""The component registry: built-in plugins first, then entry points (group ``gsph``).
+"""The component registry: built-in plugins found in gsph's packages, then entry points.
 
-Like pytest, gsph's own components are plugins registered from a tuple of modules
-(``BUILTIN_PLUGINS``, the same modules its ``pyproject.toml`` lists as entry points),
-then third-party entry points are loaded unless ``GSPH_DISABLE_PLUGIN_AUTOLOAD=1``.
-A plugin that fails to import or to register is a warning naming it, never a crash.
+Like pytest, gsph's own components are plugins: every public module (or package
+``__init__``) under ``plugins/`` and ``problems/`` whose source defines a ``@hookimpl``
+is one, registered under its module name. Third-party plugins come from the entry-point
+group ``gsph`` unless ``GSPH_DISABLE_PLUGIN_AUTOLOAD=1``. A plugin that fails to import
+or to register is a warning naming it, never a crash.
 """
 
 from __future__ import annotations
 
 import functools
 import importlib
+import importlib.util
 import os
+import pkgutil
+import re
 import warnings
 from importlib.metadata import entry_points
 
@@ -21,26 +25,11 @@ from framework.components import KINDS, Component
 
 ENTRY_POINT_GROUP = "gsph"
 
-#: entry-point name -> module, exactly as in pyproject.toml's [project.entry-points.gsph]
-BUILTIN_PLUGINS = {
-    "kernel.cubic-spline": "plugins.kernels.cubic_spline",
-    "riemann.exact": "plugins.riemann.exact",
-    "riemann.hllc": "plugins.riemann.hllc",
-    "riemann.hll": "plugins.riemann.hll",
-    "riemann.two-shock": "plugins.riemann.two_shock",
-    "riemann.pvrs": "plugins.riemann.pvrs",
-    "riemann.trrs": "plugins.riemann.trrs",
-    "method.av-sph": "plugins.methods.av_sph",
-    "method.gsph-method1": "plugins.methods.gsph.method1",
-    "method.gsph-method2": "plugins.methods.gsph.method2",
-    "method.gsph-pairwise": "plugins.methods.gsph.pairwise",
-    "integrator.euler": "plugins.integrators.euler",
-    "integrator.predictor-corrector": "plugins.integrators.predictor_corrector",
-    "problem.sod": "problems.sod",
-    "problem.sod-2d": "problems.sod_2d",
-    "problem.uniform": "problems.uniform",
-    "problem.black-hole": "problems.black_hole",
-}
+#: the packages whose modules are the built-in plugins
+BUILTIN_PACKAGES = ("plugins", "problems")
+
+#: origin of the components of built-in plugins (third-party ones: "distribution (module)")
+BUILTIN_ORIGIN = "gsph"
 
 
 class PluginWarning(UserWarning):
@@ -59,7 +48,9 @@ class Registry:
 
     def __init__(self):
         self._components: dict[str, dict[str, type[Component]]] = {k: {} for k in KINDS}
-        self._origin = "gsph"
+        self._plugins: dict[str, dict[str, str]] = {k: {} for k in KINDS}
+        self._origin = BUILTIN_ORIGIN
+        self._plugin = ""
 
     def add(self, cls: type[Component]) -> None:
         kind, name = cls.kind, cls.name
@@ -74,6 +65,7 @@ class Registry:
             return
         cls.origin = self._origin
         self._components[kind][name] = cls
+        self._plugins[kind][name] = self._plugin or cls.__module__
 
     def add_kernel(self, cls):
         self._add_kind("kernel", cls)
@@ -114,6 +106,12 @@ class Registry:
         self._check_kind(kind)
         return sorted(self._components[kind].items())
 
+    def plugin(self, kind: str, name: str) -> str:
+        """The plugin that registered ``name``: its module for a built-in, else
+        "distribution (module)"."""
+        self.get(kind, name)
+        return self._plugins[kind][name]
+
     @staticmethod
     def _check_kind(kind: str) -> None:
         if kind not in KINDS:
@@ -123,22 +121,64 @@ class Registry:
 def plugin_manager() -> tuple[pluggy.PluginManager, dict[str, str]]:
     """Built-ins, then (unless disabled) entry points; failures become warnings.
 
-    Returns the manager and each plugin's origin ("gsph" or "distribution (module)").
+    Returns the manager and each plugin's label: its module for a built-in, else
+    "distribution (module)".
     """
     pm = pluggy.PluginManager("gsph")
     pm.add_hookspecs(hookspecs)
-    origins = {}
-    for name, module in BUILTIN_PLUGINS.items():
-        _register(pm, name, lambda module=module: importlib.import_module(module), module)
-        origins[name] = "gsph"
+    labels = {}
+    builtins = builtin_plugins()
+    for module in builtins:
+        _register(pm, module, lambda module=module: importlib.import_module(module), module)
+        labels[module] = module
     if os.environ.get("GSPH_DISABLE_PLUGIN_AUTOLOAD", "") not in ("1", "true", "yes"):
         for ep in entry_points(group=ENTRY_POINT_GROUP):
-            if pm.get_plugin(ep.name) is None and not pm.is_blocked(ep.name):
-                _register(pm, ep.name, ep.load, ep.value)
-                dist = getattr(ep, "dist", None)
-                origins[ep.name] = f"{dist.name if dist else ep.name} ({ep.value})"
+            if ep.value in builtins or pm.get_plugin(ep.name) is not None or pm.is_blocked(ep.name):
+                continue
+            _register(pm, ep.name, ep.load, ep.value)
+            dist = getattr(ep, "dist", None)
+            labels[ep.name] = f"{dist.name if dist else ep.name} ({ep.value})"
     pm.check_pending()
-    return pm, origins
+    return pm, labels
+
+
+@functools.cache
+def builtin_plugins() -> tuple[str, ...]:
+    """The modules under :data:`BUILTIN_PACKAGES` that define hookimpls, in walk order.
+
+    Found from the files alone, like ``pkgutil.walk_packages`` but without importing
+    anything; private ``_x`` modules and packages are skipped. A package is a plugin
+    when its ``__init__`` defines the hookimpls.
+    """
+    found = []
+    for package in BUILTIN_PACKAGES:
+        spec = importlib.util.find_spec(package)
+        found += [name for name, path in _walk(spec.submodule_search_locations, package + ".")
+                  if _defines_hookimpl(path)]
+    return tuple(found)
+
+
+def _walk(paths, prefix: str):
+    """(module name, source file) of each public module under ``paths``, recursively."""
+    for info in pkgutil.iter_modules(paths, prefix):
+        if info.name.rpartition(".")[2].startswith("_"):
+            continue
+        spec = info.module_finder.find_spec(info.name)
+        if spec is None or not spec.origin or not spec.origin.endswith(".py"):
+            continue
+        yield info.name, spec.origin
+        if info.ispkg:
+            yield from _walk(spec.submodule_search_locations, info.name + ".")
+
+
+def _defines_hookimpl(path: str) -> bool:
+    """Whether a line of the module at ``path`` decorates with ``hookimpl`` (bare, as an
+    attribute or called); a regular expression, since parsing every module is slow."""
+    with open(path, encoding="utf-8") as fh:
+        return _HOOKIMPL.search(fh.read()) is not None
+
+
+_HOOKIMPL = re.compile(r"^[ \t]*@(?:\w+\.)*hookimpl\b", re.MULTILINE)
 
 
 def _register(pm: pluggy.PluginManager, name: str, load, where: str) -> None:
@@ -162,15 +202,17 @@ def get_plugin_manager() -> pluggy.PluginManager:
 @functools.cache
 def get_registry() -> Registry:
     registry = Registry()
-    pm, origins = _loaded()
+    pm, labels = _loaded()
+    builtins = set(builtin_plugins())
     for impl in pm.hook.gsph_register.get_hookimpls():
-        registry._origin = origins.get(impl.plugin_name, impl.plugin_name)
+        registry._plugin = labels.get(impl.plugin_name, impl.plugin_name)
+        registry._origin = BUILTIN_ORIGIN if impl.plugin_name in builtins else registry._plugin
         try:
             impl.function(registry=registry)
         except Exception as exc:
             warnings.warn(f"gsph plugin {impl.plugin_name!r} failed to register: "
                           f"{type(exc).__name__}: {exc}", PluginWarning, stacklevel=2)
-    registry._origin = "gsph"
+    registry._origin, registry._plugin = BUILTIN_ORIGIN, ""
     return registry
 
 

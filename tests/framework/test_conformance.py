@@ -16,7 +16,7 @@ import pytest
 import framework
 from framework.components import Integrator, JitFunction, Kernel, Problem, RiemannSolver
 from framework.particles import ParticleSet
-from framework.registry import BUILTIN_PLUGINS, get_registry
+from framework.registry import builtin_plugins, get_registry
 from framework.testing import (  # noqa: F401  (collected here: the suite over every component)
     ConformanceError,
     TestIntegratorConformance,
@@ -47,8 +47,9 @@ INSTALL_HINT = "make test installs it (or: pip install --no-deps ./docs/examples
 def test_fixtures_cover_every_registered_component(kind):
     names = {case.name for case in component_cases(kind)}
     assert names == set(get_registry().names(kind))
-    builtin = {ep.split(".", 1)[1] for ep in BUILTIN_PLUGINS if ep.startswith(kind + ".")}
-    assert builtin <= names
+    registry = get_registry()
+    builtin = {name for name in registry.names(kind) if registry.plugin(kind, name) in builtin_plugins()}
+    assert builtin and builtin <= names
 
 
 def test_variants_are_each_literal_value_once():

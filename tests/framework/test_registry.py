@@ -1,18 +1,48 @@
-"""Registry: built-ins as entry points, third-party discovery, helpful errors."""
+"""Registry: built-ins found in gsph's packages, third-party entry points, helpful errors."""
 
+import importlib
+import pkgutil
 import sys
-import tomllib
 import warnings
 
 import pytest
 
-from framework.registry import BUILTIN_PLUGINS, PluginWarning, Registry, UnknownComponentError, get_registry
+from framework import registry as registry_module
+from framework.registry import (
+    BUILTIN_ORIGIN,
+    BUILTIN_PACKAGES,
+    PluginWarning,
+    Registry,
+    UnknownComponentError,
+    builtin_plugins,
+    get_plugin_manager,
+    get_registry,
+)
 from tests.conftest import ROOT
 
 
-def test_builtins_are_the_pyproject_entry_points():
-    eps = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["entry-points"]["gsph"]
-    assert eps == BUILTIN_PLUGINS
+def _modules_with_hookimpls():
+    """Every public module under the built-in packages that holds a hookimpl, found by importing them."""
+    found = set()
+    for package in BUILTIN_PACKAGES:
+        for info in pkgutil.walk_packages(importlib.import_module(package).__path__, package + "."):
+            if any(part.startswith("_") for part in info.name.split(".")):
+                continue
+            module = importlib.import_module(info.name)
+            if any(getattr(value, "gsph_impl", None) is not None for value in vars(module).values()):
+                found.add(info.name)
+    return found
+
+
+def test_every_builtin_module_is_registered_exactly_once():
+    modules = builtin_plugins()
+    assert len(modules) == len(set(modules))
+    assert set(modules) == _modules_with_hookimpls()
+    pm = get_plugin_manager()
+    registered = [pm.get_name(plugin) for plugin in pm.get_plugins()]
+    for module in modules:
+        assert registered.count(module) == 1
+        assert pm.get_plugin(module) is sys.modules[module]
 
 
 def test_every_builtin_loads_and_registers():
@@ -20,9 +50,49 @@ def test_every_builtin_loads_and_registers():
         warnings.simplefilter("error", PluginWarning)
         get_registry.cache_clear()
         registry = get_registry()
-    for ep, module in BUILTIN_PLUGINS.items():
-        kind, name = ep.split(".", 1)
-        assert registry.get(kind, name).__module__ == module
+    plugins = set()
+    for kind in registry_module.KINDS:
+        for name, cls in registry.items(kind):
+            if cls.origin == BUILTIN_ORIGIN:
+                assert registry.plugin(kind, name) == cls.__module__
+                plugins.add(cls.__module__)
+    assert plugins == set(builtin_plugins())
+
+
+def test_a_package_init_with_a_hookimpl_is_a_plugin(tmp_path, monkeypatch):
+    root = tmp_path / "throwaway_builtins"
+    (root / "solver").mkdir(parents=True)
+    (root / "__init__.py").write_text("")
+    (root / "plain.py").write_text('"""@hookimpl in a docstring line is not a decorator."""\n')
+    hook = "from framework.hookspecs import hookimpl\n\n@hookimpl\ndef gsph_register(registry):\n    pass\n"
+    (root / "solver" / "__init__.py").write_text(hook)
+    (root / "solver" / "helpers.py").write_text("")
+    (root / "_private.py").write_text(hook)
+    (root / "flat.py").write_text(hook.replace("@hookimpl", "@framework.hookspecs.hookimpl(tryfirst=True)"))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(registry_module, "BUILTIN_PACKAGES", ("throwaway_builtins",))
+    builtin_plugins.cache_clear()
+    try:
+        assert builtin_plugins() == ("throwaway_builtins.flat", "throwaway_builtins.solver")
+        assert "throwaway_builtins.solver" not in sys.modules  # found without importing
+    finally:
+        builtin_plugins.cache_clear()
+
+
+def test_an_entry_point_naming_a_builtin_module_is_not_registered_again(tmp_path, gsph):
+    _fake_distribution(tmp_path, "throwaway-stale", "throwaway_stale", "")
+    (tmp_path / "throwaway_stale-0.1.dist-info" / "entry_points.txt").write_text(
+        "[gsph]\nkernel.cubic-spline = plugins.kernels.cubic_spline\n")
+    res = gsph("list", env={"PYTHONPATH": f"{tmp_path}:{ROOT}"})
+    assert res.returncode == 0, res.stderr
+    assert "warning" not in res.stderr
+    line = next(line for line in res.stdout.splitlines() if "cubic-spline" in line)
+    assert line.endswith("[plugins.kernels.cubic_spline]")
+
+
+def test_plugin_of_an_unknown_name_lists_valid_ones():
+    with pytest.raises(UnknownComponentError, match="unknown riemann 'roe'; valid: exact, hll"):
+        get_registry().plugin("riemann", "roe")
 
 
 def test_unknown_name_lists_valid_ones():
@@ -83,7 +153,8 @@ def test_entry_point_plugin_found_and_broken_one_warns(tmp_path, gsph):
     assert "Traceback" not in res.stderr
     res = gsph("list", env={**env, "GSPH_DISABLE_PLUGIN_AUTOLOAD": "1"})
     assert "throwaway-wide" not in res.stdout and "throwaway-broken" not in res.stderr
-    assert "cubic-spline" in res.stdout
+    assert "[plugins.kernels.cubic_spline]" in res.stdout and "[problems.sod]" in res.stdout  # built-ins: the module
+    assert "[gsph]" not in res.stdout
 
 
 def test_import_and_list_compile_nothing(tmp_path, gsph):
