@@ -31,14 +31,26 @@ import sys
 import tempfile
 import textwrap
 import types
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable
-
-from framework.components import JitFunction
 
 _loaded: dict[str, types.ModuleType] = {}
 _bound: dict[tuple, types.ModuleType] = {}
 _file_hashes: dict[str, str] = {}
+
+
+@dataclass(frozen=True)
+class JitFunction:
+    """A module-level numba function, plus compile-time constants appended to its
+    arguments when it is bound into a generated loop.
+
+    ``JitFunction(star_iterated, (3,))`` binds ``STAR(a, ..., g)`` to
+    ``star_iterated(a, ..., g, 3)``.
+    """
+
+    function: Any
+    constants: tuple = ()
 
 
 class Placeholder:

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import types
 import typing
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationInfo, field_validator
+
+from framework.codegen import JitFunction, bind
 
 if TYPE_CHECKING:  # pragma: no cover
     from framework.particles import ParticleSet
@@ -66,19 +67,6 @@ class Params(NumbersOnly):
     non-finite floats TOML can spell (``inf``, ``nan``) and numbers given as strings or booleans."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-
-@dataclass(frozen=True)
-class JitFunction:
-    """A module-level numba function, plus compile-time constants appended to its
-    arguments when it is bound into a generated loop (see :mod:`framework.codegen`).
-
-    ``JitFunction(star_iterated, (3,))`` binds ``STAR(a, ..., g)`` to
-    ``star_iterated(a, ..., g, 3)``.
-    """
-
-    function: Any
-    constants: tuple = ()
 
 
 class Component:
@@ -158,8 +146,7 @@ class RiemannSolver(Component):
 
     def solve(self, rho_l, u_l, p_l, rho_r, u_r, p_r, gamma: float = 1.4):
         """Vectorised ``star`` over numpy arrays (broadcast); returns (p_star, u_star)."""
-        from framework.codegen import bind  # noqa: PLC0415 (keeps `import framework` light)
-        from framework import riemann_batch  # noqa: PLC0415
+        from framework import riemann_batch  # noqa: PLC0415 (numba: keeps `import framework` light)
 
         arrays = np.broadcast_arrays(*(np.asarray(a, float) for a in (rho_l, u_l, p_l, rho_r, u_r, p_r)))
         shape = arrays[0].shape
@@ -175,13 +162,6 @@ class RiemannSolver(Component):
 
 def _params_key(params: BaseModel) -> str:
     return "-".join(f"{k}={v}" for k, v in params.model_dump().items()) or "default"
-
-
-@dataclass
-class Derivatives:
-    """Time derivatives a method fills; the integrator reads them."""
-
-    arrays: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 class Method(Component):
