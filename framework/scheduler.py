@@ -137,6 +137,7 @@ class Simulation:
         self.writer = writer
         self.state = None
         self.wall_time = self.startup_time = self.loop_time = 0.0
+        self._first_step_end: float | None = None  # perf_counter at the end of the first step
         from framework.registry import get_plugin_manager  # noqa: PLC0415
 
         self.hook = get_plugin_manager().hook
@@ -245,56 +246,12 @@ class Simulation:
         return 1 if len(self.state) < cfg.parallel_threshold else available
 
     def _run(self, progress):
-        cfg = self.config.run
         wall0 = time.perf_counter()
-        first_step_end = None
         bar = None
         try:
-            self.setup()
-            numba.set_num_threads(self._threads())
-            next_snap = int(np.searchsorted(self.snapshot_times, self.t, side="right")) if self.snapshots else 0
-            if not self.snapshots and self.snapshot_times[0] <= 0.0:
-                self._snapshot()
-                next_snap = 1
-            bar = _progress_bar(self.t_end, self.t, cfg.progress if progress is None else progress)
-            self._guard()
-            dt_limit = self.rates()
-            dt_first = None
-            while self.t < self.t_end * (1 - 1e-12):
-                if self.step >= cfg.max_steps:
-                    raise RuntimeError(f"max_steps = {cfg.max_steps} reached at t = {self.t:.6g}")
-                dt = cfg.dt if cfg.dt is not None else cfg.cfl * dt_limit
-                dt_first = dt if dt_first is None else dt_first
-                if not (dt > cfg.dt_min_fraction * dt_first and math.isfinite(dt)):
-                    particle, culprit = self._shortest_crossing()
-                    raise NumericalInstabilityError(self.step, self.t, particle, "dt", dt,
-                                                    f"time step collapsed below {cfg.dt_min_fraction:g} "
-                                                    f"of the first step {dt_first:.3g}{culprit}")
-                target = self.snapshot_times[next_snap] if next_snap < len(self.snapshot_times) else self.t_end
-                if self.t + dt * (1 + 1e-9) >= target:
-                    dt = target - self.t
-                self.hook.gsph_before_step(simulation=self)
-                self.integrator.advance(self.state, dt, self.method.evolved, self._stage)
-                self.t = target if self.t + dt >= target else self.t + dt
-                self.step += 1
-                self._reorder()
-                self.method.refresh(self.state)
-                if self.problem.after_step(self.state, self.t):
-                    self.state.require_rates(self.method.evolved)
-                    self.method.refresh(self.state)
-                n_floored = self._guard()
-                self._record(dt, n_floored)
-                if self._interrupted():  # Ctrl-C takes effect here, between consistent steps
-                    raise KeyboardInterrupt
-                self.hook.gsph_after_step(simulation=self)
-                while next_snap < len(self.snapshot_times) and self.t >= self.snapshot_times[next_snap] * (1 - 1e-12):
-                    self._snapshot()
-                    next_snap += 1
-                if bar is not None:
-                    bar.update(dt)
-                if first_step_end is None:
-                    first_step_end = time.perf_counter()
-                dt_limit = self.rates()
+            next_snap = self._start()
+            bar = _progress_bar(self.t_end, self.t, self.config.run.progress if progress is None else progress)
+            self._loop(next_snap, bar)
             self.status = "completed"
         except NumericalInstabilityError as exc:
             self.status, self.message = "failed", str(exc)
@@ -305,13 +262,82 @@ class Simulation:
         finally:
             if bar is not None:
                 bar.close()
+        return self._finish(wall0)
+
+    def _start(self) -> int:
+        """Set up, set the threads and take a new run's snapshot at t = 0; the index of the
+        next snapshot time."""
+        self.setup()
+        numba.set_num_threads(self._threads())
+        next_snap = int(np.searchsorted(self.snapshot_times, self.t, side="right")) if self.snapshots else 0
+        if not self.snapshots and self.snapshot_times[0] <= 0.0:
+            self._snapshot()
+            next_snap = 1
+        return next_snap
+
+    def _loop(self, next_snap: int, bar) -> None:
+        """Steps from the current time to t_end, each followed by the snapshots it reached."""
+        cfg = self.config.run
+        self._guard()
+        dt_limit = self.rates()
+        dt_first = None
+        while self.t < self.t_end * (1 - 1e-12):
+            if self.step >= cfg.max_steps:
+                raise RuntimeError(f"max_steps = {cfg.max_steps} reached at t = {self.t:.6g}")
+            dt = cfg.dt if cfg.dt is not None else cfg.cfl * dt_limit
+            dt_first = dt if dt_first is None else dt_first
+            if not (dt > cfg.dt_min_fraction * dt_first and math.isfinite(dt)):
+                particle, culprit = self._shortest_crossing()
+                raise NumericalInstabilityError(self.step, self.t, particle, "dt", dt,
+                                                f"time step collapsed below {cfg.dt_min_fraction:g} "
+                                                f"of the first step {dt_first:.3g}{culprit}")
+            target = self.snapshot_times[next_snap] if next_snap < len(self.snapshot_times) else self.t_end
+            dt = self._step(dt, target)
+            next_snap = self._snapshots_reached(next_snap)
+            if bar is not None:
+                bar.update(dt)
+            if self._first_step_end is None:
+                self._first_step_end = time.perf_counter()
+            dt_limit = self.rates()
+
+    def _step(self, dt: float, target: float) -> float:
+        """One step of ``dt``, shortened to end on ``target``: advance, refresh, the problem's
+        after_step, guard, record and the step hooks; returns the step taken."""
+        if self.t + dt * (1 + 1e-9) >= target:
+            dt = target - self.t
+        self.hook.gsph_before_step(simulation=self)
+        self.integrator.advance(self.state, dt, self.method.evolved, self._stage)
+        self.t = target if self.t + dt >= target else self.t + dt
+        self.step += 1
+        self._reorder()
+        self.method.refresh(self.state)
+        if self.problem.after_step(self.state, self.t):
+            self.state.require_rates(self.method.evolved)
+            self.method.refresh(self.state)
+        n_floored = self._guard()
+        self._record(dt, n_floored)
+        if self._interrupted():  # Ctrl-C takes effect here, between consistent steps
+            raise KeyboardInterrupt
+        self.hook.gsph_after_step(simulation=self)
+        return dt
+
+    def _snapshots_reached(self, next_snap: int) -> int:
+        """Take the snapshots whose times the run has reached; the index of the next one."""
+        while next_snap < len(self.snapshot_times) and self.t >= self.snapshot_times[next_snap] * (1 - 1e-12):
+            self._snapshot()
+            next_snap += 1
+        return next_snap
+
+    def _finish(self, wall0: float):
+        """Release the method's buffers, set the timings, write the output; the Dataset."""
         end = time.perf_counter()
         release = getattr(self.method, "release", None)
         if release is not None:  # the search buffers and work arrays are not needed for the output
             release()
+        first_step_end = self._first_step_end or end
         self.wall_time = end - wall0
-        self.startup_time = (first_step_end or end) - wall0
-        self.loop_time = end - (first_step_end or end)
+        self.startup_time = first_step_end - wall0
+        self.loop_time = end - first_step_end
         ds = self.dataset()
         if self.writer is not None:
             if self.writer.n_time:
