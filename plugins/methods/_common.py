@@ -154,14 +154,32 @@ class SPHMethod(Method):
 
     def bind(self, dimension, kernel, riemann, gamma):
         w, dw = kernel.functions(dimension)
-        bindings = {"W": w, "DW": dw}
+        constants = self.constants()
+        bindings = {"W": w, "DW": dw, **constants}
         key = f"{self.name}-{kernel.name}-{dimension}d"
         if riemann is not None:
             bindings["STAR"] = riemann.star_function()
             key = f"{self.name}-{kernel.name}-{riemann.name}-{dimension}d"
+        key += "".join(f"-{name.lower()}={value}" for name, value in sorted(constants.items()))
         self.dimension, self.gamma, self.support = dimension, float(gamma), kernel.support
         self.jit = codegen.bind(key, self.loops + (density_summation,), bindings)
         self.box = np.zeros(3)
+
+    def constants(self) -> dict[str, int | float | bool]:
+        """Compile-time constants of the loops (module globals they read), by name."""
+        return {}
+
+    def loop_arguments(self, state) -> tuple:
+        """The leading arguments of the rate loops from the state and the last neighbour
+        search: ``x, v, m, rho, p, c, h, fixed, offsets, indices, box``."""
+        f, nb = state.fields, self.neighbours
+        return (f["position"], f["velocity"], f["mass"], f["density"], f["pressure"], f["sound_speed"],
+                f["smoothing_length"], state.fixed, nb.offsets, nb.indices, self.box)
+
+    def density_rate(self, state) -> np.ndarray:
+        """state.rates['density'] with continuity density; a scratch array with summation (15)."""
+        drho = state.rates.get("density")
+        return drho if drho is not None else self.work("drho", (len(state),))
 
     def set_box(self, box: np.ndarray) -> None:
         self.box = np.zeros(3)

@@ -39,44 +39,44 @@ def av_sph_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box,
         mu_max = 0.0
         if not fixed[i]:
             for jj in range(offsets[i], offsets[i + 1]):
-                j = indices[jj]
-                s0, s1, s2 = separation(x, i, j, box)  # r_k - r_i
+                k = indices[jj]
+                s0, s1, s2 = separation(x, i, k, box)  # r_k - r_i
                 r = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
                 if r == 0.0:
                     continue
-                h_ik = 0.5 * (h[i] + h[j])
+                h_ik = 0.5 * (h[i] + h[k])
                 g = -DW(r, h_ik) / r  # grad_i W_ik = g * (r_k - r_i)
                 g0, g1, g2 = g * s0, g * s1, g * s2
-                w0 = v[i, 0] - v[j, 0]
-                w1 = v[i, 1] - v[j, 1] if d > 1 else 0.0
-                w2 = v[i, 2] - v[j, 2] if d > 2 else 0.0
+                w0 = v[i, 0] - v[k, 0]
+                w1 = v[i, 1] - v[k, 1] if d > 1 else 0.0
+                w2 = v[i, 2] - v[k, 2] if d > 2 else 0.0
                 vr = -(w0 * s0 + w1 * s1 + w2 * s2)  # v_ik . r_ik with r_ik = r_i - r_k
                 pi_ik = 0.0
                 if vr < 0.0:
                     mu = h_ik * vr / (r * r + epsilon * h_ik * h_ik)
                     mu_max = max(mu_max, -mu)
-                    pi_ik = (-alpha * 0.5 * (c[i] + c[j]) * mu + beta * mu * mu) / (0.5 * (rho[i] + rho[j]))
-                f = m[j] * (p[i] / (rho[i] * rho[i]) + p[j] / (rho[j] * rho[j]) + pi_ik)
+                    pi_ik = (-alpha * 0.5 * (c[i] + c[k]) * mu + beta * mu * mu) / (0.5 * (rho[i] + rho[k]))
+                f = m[k] * (p[i] / (rho[i] * rho[i]) + p[k] / (rho[k] * rho[k]) + pi_ik)
                 a0 -= f * g0
                 a1 -= f * g1
                 a2 -= f * g2
                 vi_g = v[i, 0] * g0  # v_i . grad_i W_ik
-                vk_g = v[j, 0] * g0  # v_k . grad_i W_ik
+                vk_g = v[k, 0] * g0  # v_k . grad_i W_ik
                 if d > 1:
                     vi_g += v[i, 1] * g1
-                    vk_g += v[j, 1] * g1
+                    vk_g += v[k, 1] * g1
                 if d > 2:
                     vi_g += v[i, 2] * g2
-                    vk_g += v[j, 2] * g2
+                    vk_g += v[k, 2] * g2
                 if paper_energy:  # (14) as printed
-                    flux = (p[i] * vi_g + p[j] * vk_g) / (rho[i] * rho[j])
+                    flux = (p[i] * vi_g + p[k] * vk_g) / (rho[i] * rho[k])
                 else:  # the total-energy partner of (13) (Monaghan 1997)
-                    flux = p[i] * vk_g / (rho[i] * rho[i]) + p[j] * vi_g / (rho[j] * rho[j])
-                du -= m[j] * (flux + 0.5 * pi_ik * (vi_g + vk_g))
-                dr += m[j] / rho[j] * (w0 * g0 + w1 * g1 + w2 * g2)
+                    flux = p[i] * vk_g / (rho[i] * rho[i]) + p[k] * vi_g / (rho[k] * rho[k])
+                du -= m[k] * (flux + 0.5 * pi_ik * (vi_g + vk_g))
+                dr += m[k] / rho[k] * (w0 * g0 + w1 * g1 + w2 * g2)
             v2 = 0.0
-            for k in range(d):
-                v2 += v[i, k] * v[i, k]
+            for q in range(d):
+                v2 += v[i, q] * v[i, q]
             dt_i[i] = h[i] / (math.sqrt(c[i] * c[i] + v2) + 1.2 * (alpha * c[i] + beta * mu_max))
         store_rates(i, a0, a1, a2, du, rho[i] * dr, acc, dU, drho)
     return min_or_nan(dt_i)
@@ -99,16 +99,11 @@ class AVSPH(SPHMethod):
     loops = (av_sph_rates,)
 
     def derivatives(self, state):
-        f, nb, prm = state.fields, self.neighbours, self.params
-        n = len(state)
-        drho = state.rates.get("density")
-        if drho is None:
-            drho = self.work("drho", (n,))
+        prm = self.params
         return self.jit.av_sph_rates(
-            f["position"], f["velocity"], f["mass"], f["density"], f["pressure"], f["sound_speed"],
-            f["smoothing_length"], state.fixed, nb.offsets, nb.indices, self.box,
-            prm.alpha, prm.beta, prm.epsilon, prm.energy == "paper", state.rates["velocity"],
-            state.rates["total_energy"], drho, self.work("dt", (n,)))
+            *self.loop_arguments(state), prm.alpha, prm.beta, prm.epsilon, prm.energy == "paper",
+            state.rates["velocity"], state.rates["total_energy"], self.density_rate(state),
+            self.work("dt", (len(state),)))
 
 
 @hookimpl

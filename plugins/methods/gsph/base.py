@@ -32,6 +32,8 @@ from framework.codegen import DW
 from plugins.methods._common import SPHMethod, SPHParams, separation
 
 AHEAD, BEHIND = 0, 1
+#: the quantity f = M0 of ``sums[slot, side, q, f]``; the methods name the others
+M0 = 0
 #: Jacobi sweeps are capped here; a 3x3 symmetric matrix converges in 4-6.
 JACOBI_SWEEPS = 32
 
@@ -53,7 +55,7 @@ def projected_weight(w, cos):
 @numba.njit(cache=True, inline="always")
 def side_mean(sums, slot, side, q, f, own):
     """<f_iq^side> = sums / M0 (23)-(25), (35)-(37); the particle's own value if M0 = 0."""
-    m0 = sums[slot, side, q, 0]
+    m0 = sums[slot, side, q, M0]
     if m0 > 0.0:
         return sums[slot, side, q, f] / m0
     return own
@@ -62,8 +64,8 @@ def side_mean(sums, slot, side, q, f, own):
 @numba.njit(cache=True, inline="always")
 def interface_length(sums, slot, q, f, h_i):
     """<Delta x_iq> = <Delta x_iq^ah> + <Delta x_iq^be> (25), (38) with the missing-side rule."""
-    m_ah = sums[slot, AHEAD, q, 0]
-    m_be = sums[slot, BEHIND, q, 0]
+    m_ah = sums[slot, AHEAD, q, M0]
+    m_be = sums[slot, BEHIND, q, M0]
     if m_ah > 0.0 and m_be > 0.0:
         return sums[slot, AHEAD, q, f] / m_ah + sums[slot, BEHIND, q, f] / m_be
     if m_ah > 0.0:
@@ -335,8 +337,3 @@ class GSPHMethod(SPHMethod):
             rows[name, tail] = np.lib.stride_tricks.as_strided(
                 base[first:first + threads * stride], shape=(threads, *tail), strides=(stride * 8, *inner))
         return rows[name, tail]
-
-    def density_rate(self, state) -> np.ndarray:
-        """state.rates['density'] with continuity (31); a scratch array with summation (15)."""
-        drho = state.rates.get("density")
-        return drho if drho is not None else self.work("drho", (len(state),))

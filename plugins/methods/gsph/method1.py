@@ -26,11 +26,13 @@ import numpy as np
 from framework.codegen import STAR, W
 from framework.hookspecs import hookimpl
 from plugins.methods._common import min_or_nan, separation
-from plugins.methods.gsph.base import (AHEAD, BEHIND, GSPHMethod, interface_length, projected_weight,
+from plugins.methods.gsph.base import (AHEAD, BEHIND, M0, GSPHMethod, interface_length, projected_weight,
                                        side_mean, start_particle, velocity_along)
 
-# sums[slot, side, q, f] (a row per numba thread): f = 0 M0, 1 p_R (23), 2 v_R cos (24), 3 |Delta x| (25)
-N_SUMS = 4
+#: the quantities f of sums[slot, side, q, f] (a row per numba thread) after M0 (f = 0):
+#: p_R (23), v_R cos (24), |Delta x| (25)
+SUM_P, SUM_V, SUM_DX = 1, 2, 3
+N_SUMS = SUM_DX + 1
 
 
 def method1_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box, gamma, sums, acc, dU, drho, dt_i):
@@ -61,19 +63,19 @@ def method1_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box, gamma, su
                 side, w_q = projected_weight(w, cos)  # (26)-(27)
                 if side < 0:
                     continue
-                sums[slot, side, q, 0] += w_q
-                sums[slot, side, q, 1] += w_q * p_R  # (23)
-                sums[slot, side, q, 2] += w_q * v_R * cos  # (24)
-                sums[slot, side, q, 3] += w_q * abs(cos * r)  # (25)
+                sums[slot, side, q, M0] += w_q
+                sums[slot, side, q, SUM_P] += w_q * p_R  # (23)
+                sums[slot, side, q, SUM_V] += w_q * v_R * cos  # (24)
+                sums[slot, side, q, SUM_DX] += w_q * abs(cos * r)  # (25)
         div_v = 0.0
         div_pv = 0.0
         for q in range(d):
             v_iq = v[i, q]
-            p_ah = side_mean(sums, slot, AHEAD, q, 1, p[i])
-            p_be = side_mean(sums, slot, BEHIND, q, 1, p[i])
-            v_ah = side_mean(sums, slot, AHEAD, q, 2, v_iq)
-            v_be = side_mean(sums, slot, BEHIND, q, 2, v_iq)
-            dx_iq = interface_length(sums, slot, q, 3, h[i])
+            p_ah = side_mean(sums, slot, AHEAD, q, SUM_P, p[i])
+            p_be = side_mean(sums, slot, BEHIND, q, SUM_P, p[i])
+            v_ah = side_mean(sums, slot, AHEAD, q, SUM_V, v_iq)
+            v_be = side_mean(sums, slot, BEHIND, q, SUM_V, v_iq)
+            dx_iq = interface_length(sums, slot, q, SUM_DX, h[i])
             div_v += 2.0 * (v_ah - v_be) / dx_iq  # (28)
             acc[i, q] = -2.0 * (p_ah - p_be) / (dx_iq * rho[i])  # (29), (32)
             div_pv += 2.0 * (p_ah * v_ah - p_be * v_be) / dx_iq  # (30), difference
@@ -91,12 +93,9 @@ class GSPHMethod1(GSPHMethod):
     n_sums = N_SUMS
 
     def derivatives(self, state):
-        f, nb = state.fields, self.neighbours
         return self.jit.method1_rates(
-            f["position"], f["velocity"], f["mass"], f["density"], f["pressure"], f["sound_speed"],
-            f["smoothing_length"], state.fixed, nb.offsets, nb.indices, self.box, self.gamma,
-            self.sums(), state.rates["velocity"], state.rates["total_energy"],
-            self.density_rate(state), self.work("dt", (len(state),)))
+            *self.loop_arguments(state), self.gamma, self.sums(), state.rates["velocity"],
+            state.rates["total_energy"], self.density_rate(state), self.work("dt", (len(state),)))
 
 
 @hookimpl

@@ -26,12 +26,14 @@ from pydantic import Field
 from framework.codegen import STAR, W
 from framework.hookspecs import hookimpl
 from plugins.methods._common import min_or_nan, separation
-from plugins.methods.gsph.base import (AHEAD, BEHIND, GSPHMethod, GSPHParams, axis_component,
+from plugins.methods.gsph.base import (AHEAD, BEHIND, M0, GSPHMethod, GSPHParams, axis_component,
                                        eigen_frames, interface_length, projected_weight, side_mean,
                                        start_particle, velocity_on_axis)
 
-# sums[slot, side, q, f] (a row per numba thread): f = 0 M0, 1 rho (35), 2 p (36), 3 v . x* (37), 4 |Delta x| (38)
-N_SUMS = 5
+#: the quantities f of sums[slot, side, q, f] (a row per numba thread) after M0 (f = 0):
+#: rho (35), p (36), v . x* (37), |Delta x| (38)
+SUM_RHO, SUM_P, SUM_V, SUM_DX = 1, 2, 3, 4
+N_SUMS = SUM_DX + 1
 
 
 def method2_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box, axes, gamma, sums, acc, dU, drho, dt_i):
@@ -54,24 +56,24 @@ def method2_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box, axes, gam
                 side, w_q = projected_weight(w, dx_ikq / r)  # (26)-(27)
                 if side < 0:
                     continue
-                sums[slot, side, q, 0] += w_q
-                sums[slot, side, q, 1] += w_q * rho[k]  # (35)
-                sums[slot, side, q, 2] += w_q * p[k]  # (36)
-                sums[slot, side, q, 3] += w_q * velocity_on_axis(v, k, axes, i, q)  # (37)
-                sums[slot, side, q, 4] += w_q * abs(dx_ikq)  # (38)
+                sums[slot, side, q, M0] += w_q
+                sums[slot, side, q, SUM_RHO] += w_q * rho[k]  # (35)
+                sums[slot, side, q, SUM_P] += w_q * p[k]  # (36)
+                sums[slot, side, q, SUM_V] += w_q * velocity_on_axis(v, k, axes, i, q)  # (37)
+                sums[slot, side, q, SUM_DX] += w_q * abs(dx_ikq)  # (38)
         grad_p0 = grad_p1 = grad_p2 = 0.0
         div_v = 0.0
         div_pv = 0.0
         dt_min = np.inf
         for q in range(d):
             v_iq = velocity_on_axis(v, i, axes, i, q)
-            rho_ah = side_mean(sums, slot, AHEAD, q, 1, rho[i])
-            p_ah = side_mean(sums, slot, AHEAD, q, 2, p[i])
-            v_ah = side_mean(sums, slot, AHEAD, q, 3, v_iq)
-            rho_be = side_mean(sums, slot, BEHIND, q, 1, rho[i])
-            p_be = side_mean(sums, slot, BEHIND, q, 2, p[i])
-            v_be = side_mean(sums, slot, BEHIND, q, 3, v_iq)
-            dx_iq = interface_length(sums, slot, q, 4, h[i])
+            rho_ah = side_mean(sums, slot, AHEAD, q, SUM_RHO, rho[i])
+            p_ah = side_mean(sums, slot, AHEAD, q, SUM_P, p[i])
+            v_ah = side_mean(sums, slot, AHEAD, q, SUM_V, v_iq)
+            rho_be = side_mean(sums, slot, BEHIND, q, SUM_RHO, rho[i])
+            p_be = side_mean(sums, slot, BEHIND, q, SUM_P, p[i])
+            v_be = side_mean(sums, slot, BEHIND, q, SUM_V, v_iq)
+            dx_iq = interface_length(sums, slot, q, SUM_DX, h[i])
             # the two Riemann problems along x*_iq: (i | ahead) and (behind | i)
             p_Rah, v_Rah = STAR(rho[i], v_iq, p[i], rho_ah, v_ah, p_ah, gamma)
             p_Rbe, v_Rbe = STAR(rho_be, v_be, p_be, rho[i], v_iq, p[i], gamma)
@@ -125,13 +127,10 @@ class GSPHMethod2(GSPHMethod):
         return axes
 
     def derivatives(self, state):
-        f, nb = state.fields, self.neighbours
         axes = self.frames(state)
         return self.jit.method2_rates(
-            f["position"], f["velocity"], f["mass"], f["density"], f["pressure"], f["sound_speed"],
-            f["smoothing_length"], state.fixed, nb.offsets, nb.indices, self.box, axes, self.gamma,
-            self.sums(), state.rates["velocity"], state.rates["total_energy"],
-            self.density_rate(state), self.work("dt", (len(state),)))
+            *self.loop_arguments(state), axes, self.gamma, self.sums(), state.rates["velocity"],
+            state.rates["total_energy"], self.density_rate(state), self.work("dt", (len(state),)))
 
 
 @hookimpl

@@ -131,18 +131,22 @@ def solve_transposed(grad, i, d, e00, e01, e02, e10, e11, e12, e20, e21, e22):
                              + b0 * (e01 * e12 - e11 * e02)) / det
 
 
-#: limiter codes of the compiled loops
-LIMITERS = {"minmod": 0, "van-leer": 1, "mc": 2}
+#: limiter codes; the rate loop is compiled with one as its constant LIMITER
+MINMOD, VAN_LEER, MC = 0, 1, 2
+LIMITERS = {"minmod": MINMOD, "van-leer": VAN_LEER, "mc": MC}
+#: the limiter of :func:`pairwise_rates`, bound per method by ``GSPHPairwise.constants``
+LIMITER = MINMOD
 
 
 @numba.njit(cache=True, inline="always")
 def limited(up, delta, limiter):
-    """phi(up, delta) of the module docstring (``limiter``: a LIMITERS code); 0 if signs differ."""
+    """phi(up, delta) of the module docstring (``limiter``: a LIMITERS code, a constant in
+    the compiled loop, so no branch on it remains); 0 if signs differ."""
     if up * delta <= 0.0:
         return 0.0
-    if limiter == 1:
+    if limiter == VAN_LEER:
         return 2.0 * up * delta / (up + delta)
-    if limiter == 2:
+    if limiter == MC:
         smallest = min(2.0 * abs(up), 2.0 * abs(delta), 0.5 * abs(up + delta))
         return smallest if delta > 0.0 else -smallest
     return up if abs(up) < abs(delta) else delta
@@ -170,7 +174,7 @@ def midpoint_states(q_i, q_k, up_i, up_k, second_order, limiter):
 
 
 def pairwise_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box, gamma, grad, second_order,
-                   limiter, continuity, acc, dU, drho, dt_i):
+                   continuity, acc, dU, drho, dt_i):
     """Rates of the module docstring; returns the time-step limit for cfl = 1
     (``dt_i``: scratch, inf for the fixed particles)."""
     n, d = x.shape
@@ -199,13 +203,13 @@ def pairwise_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box, gamma, g
                 v_sig = max(v_sig, c[i] + c[k] - 3.0 * min(0.0, u_k - u_i))
                 rho_l, rho_r = midpoint_states(rho[i], rho[k], 2.0 * axis_component(grad, i, RHO, s0, s1, s2),
                                                2.0 * axis_component(grad, k, RHO, s0, s1, s2),
-                                               second_order, limiter)
+                                               second_order, LIMITER)
                 p_l, p_r = midpoint_states(p[i], p[k], 2.0 * axis_component(grad, i, P, s0, s1, s2),
                                            2.0 * axis_component(grad, k, P, s0, s1, s2),
-                                           second_order, limiter)
+                                           second_order, LIMITER)
                 u_l, u_r = midpoint_states(u_i, u_k, 2.0 * velocity_gradient_along(grad, i, s0, s1, s2, e0, e1, e2, d),
                                            2.0 * velocity_gradient_along(grad, k, s0, s1, s2, e0, e1, e2, d),
-                                           second_order, limiter)
+                                           second_order, LIMITER)
                 p_star, u_star = STAR(rho_l, u_l, p_l, rho_r, u_r, p_r, gamma)
                 dw = -DW(r, 0.5 * (h[i] + h[k]))  # grad_i W_ik = dw e (DW < 0 inside the support)
                 f = m[k] * p_star * (1.0 / (rho[i] * rho[i]) + 1.0 / (rho[k] * rho[k])) * dw
@@ -238,6 +242,9 @@ class GSPHPairwise(GSPHMethod):
     #: equal cost (cfl 0.6 against 0.3), and gravity sources need it (docs/theory.md)
     default_integrator = "predictor-corrector"
 
+    def constants(self):
+        return {"LIMITER": LIMITERS[self.params.limiter]}
+
     def derivatives(self, state):
         f, nb, prm = state.fields, self.neighbours, self.params
         n, d = len(state), self.dimension
@@ -246,9 +253,7 @@ class GSPHPairwise(GSPHMethod):
             self.jit.pairwise_gradients(f["position"], f["velocity"], f["mass"], f["density"], f["pressure"],
                                         f["smoothing_length"], nb.offsets, nb.indices, self.box, grad)
         return self.jit.pairwise_rates(
-            f["position"], f["velocity"], f["mass"], f["density"], f["pressure"], f["sound_speed"],
-            f["smoothing_length"], state.fixed, nb.offsets, nb.indices, self.box, self.gamma, grad,
-            prm.order == 2, LIMITERS[prm.limiter], prm.density == "continuity",
+            *self.loop_arguments(state), self.gamma, grad, prm.order == 2, prm.density == "continuity",
             state.rates["velocity"], state.rates["total_energy"], self.density_rate(state),
             self.work("dt", (n,)))
 
