@@ -40,44 +40,44 @@ def av_sph_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box,
         mu_max = 0.0
         if not fixed[i]:
             for jj in range(offsets[i], offsets[i + 1]):
-                j = indices[jj]
-                s0, s1, s2 = separation(x, i, j, box)  # r_k - r_i
+                k = indices[jj]
+                s0, s1, s2 = separation(x, i, k, box)  # r_k - r_i
                 r = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
                 if r == 0.0:
                     continue
-                h_ik = 0.5 * (h[i] + h[j])
+                h_ik = 0.5 * (h[i] + h[k])
                 g = -DW(r, h_ik) / r  # grad_i W_ik = g * (r_k - r_i)
                 g0, g1, g2 = g * s0, g * s1, g * s2
-                w0 = v[i, 0] - v[j, 0]
-                w1 = v[i, 1] - v[j, 1] if d > 1 else 0.0
-                w2 = v[i, 2] - v[j, 2] if d > 2 else 0.0
+                w0 = v[i, 0] - v[k, 0]
+                w1 = v[i, 1] - v[k, 1] if d > 1 else 0.0
+                w2 = v[i, 2] - v[k, 2] if d > 2 else 0.0
                 vr = -(w0 * s0 + w1 * s1 + w2 * s2)  # v_ik . r_ik with r_ik = r_i - r_k
                 pi_ik = 0.0
                 if vr < 0.0:
                     mu = h_ik * vr / (r * r + epsilon * h_ik * h_ik)
                     mu_max = max(mu_max, -mu)
-                    pi_ik = (-alpha * 0.5 * (c[i] + c[j]) * mu + beta * mu * mu) / (0.5 * (rho[i] + rho[j]))
+                    pi_ik = (-alpha * 0.5 * (c[i] + c[k]) * mu + beta * mu * mu) / (0.5 * (rho[i] + rho[k]))
                 if linear_exact:  # i's terms take E_i^-T grad_i W_ik, k's terms E_k^-T grad_i W_ik
                     gi0, gi1, gi2 = corrected(corr, i, g0, g1, g2, d)
-                    gk0, gk1, gk2 = corrected(corr, j, g0, g1, g2, d)
+                    gk0, gk1, gk2 = corrected(corr, k, g0, g1, g2, d)
                 else:
                     gi0, gi1, gi2 = gk0, gk1, gk2 = g0, g1, g2
-                wi, wk = m[j] * p[i] / (rho[i] * rho[i]), m[j] * p[j] / (rho[j] * rho[j])
-                wv = 0.5 * m[j] * pi_ik
+                wi, wk = m[k] * p[i] / (rho[i] * rho[i]), m[k] * p[k] / (rho[k] * rho[k])
+                wv = 0.5 * m[k] * pi_ik
                 a0 -= wi * gi0 + wk * gk0 + wv * (gi0 + gk0)
                 a1 -= wi * gi1 + wk * gk1 + wv * (gi1 + gk1)
                 a2 -= wi * gi2 + wk * gk2 + wv * (gi2 + gk2)
-                vi_gi, vk_gi = row_dot(v, i, gi0, gi1, gi2), row_dot(v, j, gi0, gi1, gi2)
-                vi_gk, vk_gk = row_dot(v, i, gk0, gk1, gk2), row_dot(v, j, gk0, gk1, gk2)
+                vi_gi, vk_gi = row_dot(v, i, gi0, gi1, gi2), row_dot(v, k, gi0, gi1, gi2)
+                vi_gk, vk_gk = row_dot(v, i, gk0, gk1, gk2), row_dot(v, k, gk0, gk1, gk2)
                 if paper_energy:  # (14) as printed
-                    flux = m[j] * (p[i] * vi_gi + p[j] * vk_gk) / (rho[i] * rho[j])
+                    flux = m[k] * (p[i] * vi_gi + p[k] * vk_gk) / (rho[i] * rho[k])
                 else:  # the total-energy partner of (13) (Monaghan 1997)
                     flux = wi * vk_gi + wk * vi_gk
                 du -= flux + 0.5 * wv * (vi_gi + vk_gi + vi_gk + vk_gk)
-                dr += m[j] / rho[j] * (vi_gi - vk_gi)
+                dr += m[k] / rho[k] * (vi_gi - vk_gi)
             v2 = 0.0
-            for k in range(d):
-                v2 += v[i, k] * v[i, k]
+            for q in range(d):
+                v2 += v[i, q] * v[i, q]
             dt_i[i] = h[i] / (math.sqrt(c[i] * c[i] + v2) + 1.2 * (alpha * c[i] + beta * mu_max))
         store_rates(i, a0, a1, a2, du, rho[i] * dr, acc, dU, drho)
     return min_or_nan(dt_i)
@@ -101,18 +101,12 @@ class AVSPH(SPHMethod):
     default_kernel = "quintic-spline"  # as gsph-pairwise's (docs/discretisation.md)
 
     def derivatives(self, state):
-        f, nb, prm = state.fields, self.neighbours, self.params
-        n = len(state)
-        drho = state.rates.get("density")
-        if drho is None:
-            drho = self.work("drho", (n,))
+        prm = self.params
         corr, linear_exact = self.correction(state)
         return self.jit.av_sph_rates(
-            f["position"], f["velocity"], f["mass"], f["density"], f["pressure"], f["sound_speed"],
-            f["smoothing_length"], state.fixed, nb.offsets, nb.indices, self.box,
-            prm.alpha, prm.beta, prm.epsilon, prm.energy == "paper", corr, linear_exact,
-            state.rates["velocity"],
-            state.rates["total_energy"], drho, self.work("dt", (n,)))
+            *self.loop_arguments(state), prm.alpha, prm.beta, prm.epsilon, prm.energy == "paper", corr,
+            linear_exact, state.rates["velocity"], state.rates["total_energy"], self.density_rate(state),
+            self.work("dt", (len(state),)))
 
 
 @hookimpl
