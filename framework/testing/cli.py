@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 
 import pytest
 
+from framework.testing import plugin
 from framework.testing.plugin import SUITE
 
 
@@ -38,6 +38,6 @@ def main(argv: list[str] | None = None) -> int:
     pytest_args += [f"--gsph-kind={k}" for k in args.kind] + [f"--gsph-name={n}" for n in args.name]
     # the plugin as an object: python -m imported it already, and -p would warn that
     # pytest cannot rewrite its asserts
-    plugins = [] if _autoloaded() else [importlib.import_module("framework.testing")]
+    plugins = [] if _autoloaded() else [plugin]
     return int(pytest.main(pytest_args + rest, plugins=plugins))
 

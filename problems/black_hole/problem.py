@@ -53,7 +53,6 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from framework.components import Params, Problem
-from framework.hookspecs import hookimpl
 from framework.particles import ParticleSet
 from problems.black_hole.diagnostics import BlackHoleDiagnostics
 from problems.black_hole.inflow import Inflow
@@ -392,8 +391,3 @@ class BlackHole(BlackHoleDiagnostics, Problem):
         m = inflow.particle_mass
         self.masses.update(injected_mass=self.counters["n_injected"] * m,
                            absorbed_mass=self.counters["n_absorbed"] * m)
-
-
-@hookimpl
-def gsph_register(registry):
-    registry.add_problem(BlackHole)

@@ -114,7 +114,6 @@ def test_cycle_finder_finds_a_cycle():
 
 #: known violations being moved out by other branches
 PENDING = {
-    "framework.testing": "testing split pending",
     "framework.cli": "gsph bench imports bench.suite (framework/cli.py's bench command is not this branch's)",
 }
 
