@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import subprocess
 import sys
 import warnings
 from pathlib import Path
@@ -44,10 +45,13 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     warnings.formatwarning = lambda message, category, *args, **kwargs: f"warning: {message}\n"
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
+        if argv[:1] == ["bench"]:  # every option goes to the benchmarks' own parser
+            return _bench(argv[1:])
         args = _parser().parse_args(argv)
         code = {"run": _run, "list": _list, "compare": _compare, "report": _report,
-                "plot": _plot, "bench": _bench}[args.command](args)
+                "plot": _plot}[args.command](args)
         sys.stdout.flush()  # inside the try: a closed pipe is handled below, not at exit
         return code
     except CLIError as exc:
@@ -263,17 +267,13 @@ def _plot(args) -> int:
 
 # -- benchmarks: gsph bench ----------------------------------------------------------------------
 def _add_bench_command(sub) -> None:
-    from bench.suite import add_arguments  # noqa: PLC0415 (argparse only: nothing compiles)
-
-    b = sub.add_parser("bench", help="run the performance benchmarks (the same as python -m bench; "
-                       "docs/performance.md)")
-    add_arguments(b)
+    sub.add_parser("bench", add_help=False, help="run the performance benchmarks: python -m bench "
+                   "with the same options (gsph bench --help lists them; docs/performance.md)")
 
 
-def _bench(args) -> int:
-    from bench.suite import run  # noqa: PLC0415
-
-    return run(args)
+def _bench(options: list[str]) -> int:
+    """``python -m bench`` in a child process: the benchmarks are not part of the framework."""
+    return subprocess.call([sys.executable, "-m", "bench", *options])
 
 
 if __name__ == "__main__":

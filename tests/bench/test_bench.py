@@ -1,6 +1,8 @@
 """The benchmark machinery (not its timings): the fused ceiling computes the framework's
 step, the phase timers account for the loop, the targets table reads the sections."""
 
+import argparse
+
 import numpy as np
 import pytest
 
@@ -55,16 +57,19 @@ def test_targets_read_the_sections():
     assert rows["2D N = 1000: 2-thread speed-up"]["met"] is False
 
 
-def test_gsph_bench_dispatches_to_the_suite(monkeypatch, tmp_path):
-    """``gsph bench`` parses the suite's options and runs it (the suite itself stubbed)."""
+def test_gsph_bench_runs_python_m_bench(monkeypatch, tmp_path):
+    """``gsph bench ARGS`` runs ``python -m bench ARGS`` (the framework imports no benchmark)."""
     from framework import cli  # noqa: PLC0415
 
-    seen = {}
-    monkeypatch.setattr(suite, "run", lambda args: seen.update(vars(args)) or 0)
+    seen = []
+    monkeypatch.setattr(cli.subprocess, "call", lambda command: seen.append(command) or 0)
     out = tmp_path / "r.json"
     assert cli.main(["bench", "--only", "steps", "ceiling", "--large", "-o", str(out)]) == 0
-    assert seen["only"] == ["steps", "ceiling"] and seen["large"] and seen["output"] == str(out)
-    assert seen["threads"] == 1 and not seen["quick"]
+    assert seen[0][1:] == ["-m", "bench", "--only", "steps", "ceiling", "--large", "-o", str(out)]
+    parser = argparse.ArgumentParser()
+    suite.add_arguments(parser)
+    args = parser.parse_args(seen[0][3:])  # what the child process parses
+    assert args.only == ["steps", "ceiling"] and args.large and args.output == str(out)
 
 
 def test_black_hole_benchmark_config_takes_kernel_and_eta():

@@ -112,21 +112,7 @@ def test_cycle_finder_finds_a_cycle():
     assert _cycle({"a": {"b"}, "b": set()}) is None
 
 
-#: known violations being moved out by other branches
-PENDING = {
-    "framework.cli": "gsph bench imports bench.suite (framework/cli.py's bench command is not this branch's)",
-}
-
-
-def _cases():
-    for module in MODULES:
-        reason = next((r for prefix, r in PENDING.items() if module == prefix or module.startswith(prefix + ".")),
-                      None)
-        marks = [pytest.mark.xfail(reason=reason, strict=False)] if reason else []
-        yield pytest.param(module, marks=marks, id=module)
-
-
-@pytest.mark.parametrize("module", list(_cases()))
+@pytest.mark.parametrize("module", list(MODULES))
 def test_framework_does_not_import_components_or_bench(module):
     bad = sorted(name for name in _imported(module) if name.split(".")[0] in FORBIDDEN)
     assert not bad, f"{module} imports {', '.join(bad)}"
