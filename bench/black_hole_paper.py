@@ -100,7 +100,7 @@ def report(rows: list[dict]) -> str:
         if "error" in row:
             lines.append(f"{row['label']:<20} error: {' '.join(row['error'])}")
             continue
-        g = lambda key, scale=1.0: row.get(key, float("nan")) * scale  # noqa: E731
+        g = lambda key, scale=1.0, row=row: row.get(key, float("nan")) * scale  # noqa: E731
         lines.append(f"{row['label']:<20} {row['status']:<10} {g('final_time'):>7.0f} {row['steps']:>7d} "
                      f"{g('wall_time'):>8.0f} {row.get('particles_final', 0):>8d} "
                      f"{g('shock_radius_mean'):>8.2f} {g('shock_radius_std'):>6.2f} "

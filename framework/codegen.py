@@ -31,9 +31,10 @@ import sys
 import tempfile
 import textwrap
 import types
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any
 
 _loaded: dict[str, types.ModuleType] = {}
 _bound: dict[tuple, types.ModuleType] = {}

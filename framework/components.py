@@ -190,15 +190,15 @@ class Method(Component):
     def bind(self, dimension: int, kernel: Kernel, riemann: RiemannSolver | None, gamma: float) -> None:
         raise NotImplementedError
 
-    def initialise(self, state: "ParticleSet", resumed: bool = False) -> None:
+    def initialise(self, state: ParticleSet, resumed: bool = False) -> None:
         """Make the initial state consistent (e.g. summation density, h, pressure); a
         ``resumed`` state holds every evolved field already and is only refreshed."""
         self.refresh(state)
 
-    def refresh(self, state: "ParticleSet") -> None:
+    def refresh(self, state: ParticleSet) -> None:
         raise NotImplementedError
 
-    def derivatives(self, state: "ParticleSet") -> float:
+    def derivatives(self, state: ParticleSet) -> float:
         """Fill ``state.rates``; return the method's time-step limit for cfl = 1."""
         raise NotImplementedError
 
@@ -214,7 +214,7 @@ class Integrator(Component):
     kind = "integrator"
     evaluations_per_step: ClassVar[int] = 1
 
-    def advance(self, state: "ParticleSet", dt: float, evolved: tuple[str, ...], rhs) -> None:
+    def advance(self, state: ParticleSet, dt: float, evolved: tuple[str, ...], rhs) -> None:
         raise NotImplementedError
 
 
@@ -237,17 +237,17 @@ class Problem(Component):
         """Defaults for the ``[run]`` section: at least ``t_end``."""
         return {"t_end": 1.0}
 
-    def initial_particles(self) -> "ParticleSet":
+    def initial_particles(self) -> ParticleSet:
         raise NotImplementedError
 
     def periodic_box(self) -> np.ndarray:
         """Period length per axis, 0 where the axis is not periodic."""
         return np.zeros(self.dimension)
 
-    def add_sources(self, state: "ParticleSet") -> None:
+    def add_sources(self, state: ParticleSet) -> None:
         """Add body forces to ``state.rates`` (only problems that declare them)."""
 
-    def after_step(self, state: "ParticleSet", t: float) -> bool:
+    def after_step(self, state: ParticleSet, t: float) -> bool:
         """Inject, remove or move particles; return True if it did (the scheduler then
         refreshes neighbours and densities before the next rates)."""
         return False
@@ -261,7 +261,7 @@ class Problem(Component):
         not checked), or None for an unbounded scene."""
         return None
 
-    def snapshot_variables(self, state: "ParticleSet", t: float) -> dict:
+    def snapshot_variables(self, state: ParticleSet, t: float) -> dict:
         """Extra output taken at each snapshot: name -> (dims without "time", values, attrs)."""
         return {}
 

@@ -173,7 +173,7 @@ class RunConfig(BaseModel):
         return json.dumps(self.resolved(), sort_keys=True)
 
     @classmethod
-    def load(cls, source: "RunConfig | dict | str | Path", overrides: list[str] | None = None) -> "RunConfig":
+    def load(cls, source: RunConfig | dict | str | Path, overrides: list[str] | None = None) -> RunConfig:
         """Validate a RunConfig, a dict, or a TOML path, then apply ``key.sub=value`` overrides.
 
         Raises :class:`ConfigError` for unreadable files and ``pydantic.ValidationError``

@@ -520,7 +520,7 @@ def gather_pass(d: int, periodic) -> object:
     module = codegen.bind(f"neighbours-gather-{d}d-{tag}", (_gather_pass,),
                           {"DIMENSION": int(d), "PERIODIC_0": flags[0], "PERIODIC_1": flags[1],
                            "PERIODIC_2": flags[2]})
-    return module._gather_pass
+    return module._gather_pass  # noqa: SLF001 - the generated module's copy of our own private kernel
 
 
 @numba.njit(cache=True, inline="always")

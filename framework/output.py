@@ -101,7 +101,8 @@ def build_dataset(dimension: int, snapshots: list[dict], diagnostics: dict[str, 
                  {"units": "code time", "long_name": "snapshot time"}),
         "particle": ("particle", all_ids.astype(np.int64), {"units": "1", "long_name": "stable particle id"}),
         "axis": ("axis", axes, {"units": "1", "long_name": "Cartesian axis"}),
-        "step": ("step", np.arange(step_offset + 1, step_offset + n_steps + 1), {"units": "1", "long_name": "step number"}),
+        "step": ("step", np.arange(step_offset + 1, step_offset + n_steps + 1),
+                 {"units": "1", "long_name": "step number"}),
     }
     return xr.Dataset(data_vars, coords=coords, attrs=_netcdf_attrs(attrs or {}))
 

@@ -94,7 +94,7 @@ class ParticleSet:
         self.rates = {}
         self.images = None
 
-    def append(self, other: "ParticleSet") -> None:
+    def append(self, other: ParticleSet) -> None:
         """Add particles (sources); they get fresh ids."""
         for name in self.fields:
             self.fields[name] = np.concatenate([self.fields[name], other.fields[name]])

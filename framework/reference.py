@@ -102,7 +102,8 @@ def fields_table(model: type[BaseModel]) -> str:
     nested = {info.annotation for info in fields.values()} | {
         a for info in fields.values() for a in typing.get_args(info.annotation)}
     out = "\n".join(rows) + "\n"
-    for sub in sorted((t for t in nested if isinstance(t, type) and issubclass(t, BaseModel)), key=lambda t: t.__name__):
+    models = (t for t in nested if isinstance(t, type) and issubclass(t, BaseModel))
+    for sub in sorted(models, key=lambda t: t.__name__):
         out += f"\n`{sub.__name__}` table ({', '.join(f'`{k}`' for k in sub.model_fields)}):\n\n" + fields_table(sub)
     return out
 
@@ -214,7 +215,8 @@ def update(text: str, generated: dict[str, str] | None = None) -> str:
         pattern = _region(name)
         if not pattern.search(text):
             raise ValueError(f"no region {BEGIN.format(name=name)!r} ... {END.format(name=name)!r}")
-        text = pattern.sub(lambda m, body=body: f"{BEGIN.format(name=name)}\n{body}{END.format(name=name)}", text)
+        text = pattern.sub(lambda m, body=body, name=name: f"{BEGIN.format(name=name)}\n{body}{END.format(name=name)}",
+                           text)
     return text
 
 

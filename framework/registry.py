@@ -184,7 +184,7 @@ _HOOKIMPL = re.compile(r"^[ \t]*@(?:\w+\.)*hookimpl\b", re.MULTILINE)
 def _register(pm: pluggy.PluginManager, name: str, load, where: str) -> None:
     try:
         pm.register(load(), name=name)
-    except Exception as exc:  # a broken plugin must not break the others
+    except Exception as exc:  # noqa: BLE001 - a broken plugin must not break the others
         warnings.warn(f"gsph plugin {name!r} ({where}) failed to load: {type(exc).__name__}: {exc}",
                       PluginWarning, stacklevel=3)
 
@@ -209,7 +209,7 @@ def get_registry() -> Registry:
         registry._origin = BUILTIN_ORIGIN if impl.plugin_name in builtins else registry._plugin
         try:
             impl.function(registry=registry)
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - a plugin whose registration fails must not break the others
             warnings.warn(f"gsph plugin {impl.plugin_name!r} failed to register: "
                           f"{type(exc).__name__}: {exc}", PluginWarning, stacklevel=2)
     registry._origin, registry._plugin = BUILTIN_ORIGIN, ""

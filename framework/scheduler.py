@@ -18,7 +18,7 @@ import sys
 import threading
 import time
 import warnings
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numba
@@ -143,7 +143,7 @@ class Simulation:
         self.hook = get_plugin_manager().hook
 
     @classmethod
-    def resume(cls, path: str | Path, overrides: list[str] | None = None, writer=None) -> "Simulation":
+    def resume(cls, path: str | Path, overrides: list[str] | None = None, writer=None) -> Simulation:
         """Continue the run stored in ``path`` from its last snapshot.
 
         Resuming with the same settings reproduces the uninterrupted run to round-off
@@ -439,7 +439,7 @@ class Simulation:
         cfg = self.config
         attrs = {"title": f"gsph run: {self.problem.name} with {self.method.name}",
                  "status": self.status, "message": self.message,
-                 "config": cfg.to_json(), "created": datetime.now(timezone.utc).isoformat(),
+                 "config": cfg.to_json(), "created": datetime.now(UTC).isoformat(),
                  "steps": self.step, "final_time": self.t,
                  "wall_time": self.wall_time, "startup_time": self.startup_time, "loop_time": self.loop_time,
                  "numba_threads": numba.get_num_threads()}

@@ -15,7 +15,7 @@ The exact solution is the exact Riemann solver's sample at (x - interface) / t.
 from __future__ import annotations
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import ConfigDict, Field, field_validator, model_validator
 
 from framework.components import NumbersOnly, Params, Problem
 from framework.hookspecs import hookimpl

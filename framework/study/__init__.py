@@ -41,8 +41,7 @@ Modules: :mod:`~framework.study.config` (the TOML model and its expansion),
 """
 
 from framework.study.config import COMPONENTS, SECTIONS, StudyConfig, StudyError, StudySection, Variant, coord_name
-from framework.study.dataset import (FIELDS, NONE, NORMS, PROFILE_FIELDS, assemble, error_names, load, unstack,
-                                     varied)
+from framework.study.dataset import FIELDS, NONE, NORMS, PROFILE_FIELDS, assemble, error_names, load, unstack, varied
 from framework.study.execute import STATUS_NOT_RUN, compare, run_variant
 from framework.study.report import describe, table
 

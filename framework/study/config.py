@@ -17,8 +17,17 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator
 
 from framework.components import NumbersOnly
-from framework.config import (DEFAULTS, ConfigError, RunConfig, RunSection, apply_overrides,
-                              describe_validation_error, parse_value, read_toml, set_key)
+from framework.config import (
+    DEFAULTS,
+    ConfigError,
+    RunConfig,
+    RunSection,
+    apply_overrides,
+    describe_validation_error,
+    parse_value,
+    read_toml,
+    set_key,
+)
 from framework.registry import UnknownComponentError, get_component
 
 COMPONENTS = ("problem", "method", "riemann", "kernel", "integrator")
@@ -109,7 +118,7 @@ class StudyConfig(BaseModel):
 
     # -- loading ---------------------------------------------------------------------------
     @classmethod
-    def load(cls, source: "StudyConfig | dict | str | Path", overrides: list[str] | None = None) -> "StudyConfig":
+    def load(cls, source: StudyConfig | dict | str | Path, overrides: list[str] | None = None) -> StudyConfig:
         """Validate a StudyConfig, dict or TOML path (plus ``key=value`` overrides) and expand it.
 
         ``matrix.<dotted key>=[...]`` replaces one matrix entry; other overrides are
@@ -134,7 +143,8 @@ class StudyConfig(BaseModel):
                     raise ConfigError("override of a matrix key: [matrix] is not a table")
                 try:
                     flat = _flatten(matrix, where="matrix")
-                    flat[_canonical(key.strip().removeprefix("matrix."))] = value if isinstance(value, list) else [value]
+                    flat[_canonical(key.strip().removeprefix("matrix."))] = (
+                        value if isinstance(value, list) else [value])
                 except ValueError as exc:
                     raise StudyError(f"invalid study: override {item!r}: {exc}") from None
                 data["matrix"] = flat
@@ -148,7 +158,7 @@ class StudyConfig(BaseModel):
         return study
 
     # -- expansion -------------------------------------------------------------------------
-    def variants(self) -> list["Variant"]:
+    def variants(self) -> list[Variant]:
         """Every variant, validated; raises :class:`StudyError` naming an invalid one."""
         if self._variants is None:
             self._variants = _expand(self)
@@ -279,7 +289,7 @@ def _applies(data: dict, key: str) -> bool:
     return param in cls.Params.model_fields
 
 
-def _study_names(study: "StudyConfig") -> dict[str, set[str]]:
+def _study_names(study: StudyConfig) -> dict[str, set[str]]:
     """Per section: the component names that the study uses there."""
     names = {s: {_section_name(study.base, s) or DEFAULTS.get(s)} - {None} for s in COMPONENTS}
     for table in [study.matrix, *study.include]:
@@ -291,7 +301,7 @@ def _study_names(study: "StudyConfig") -> dict[str, set[str]]:
     return names
 
 
-def _known_params(study: "StudyConfig") -> dict[str, set[str]]:
+def _known_params(study: StudyConfig) -> dict[str, set[str]]:
     """Per section: the parameters of every component that the study names there."""
     known: dict[str, set[str]] = {}
     for section, found in _study_names(study).items():

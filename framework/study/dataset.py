@@ -7,7 +7,7 @@ The coordinates are the varied keys, dots replaced by ``_`` (``method.name`` ->
 from __future__ import annotations
 
 import json
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -200,7 +200,7 @@ def _study_attrs(study: StudyConfig, results: list[dict], executor: str, wall_ti
         "n_variants": len(results), "n_completed": sum(r["status"] == "completed" for r in results),
         "n_failed": sum(r["status"] == "failed" for r in results),
         "status": "interrupted" if interrupted else "completed", "executor": executor, "wall_time": wall_time,
-        "created": datetime.now(timezone.utc).isoformat(),
+        "created": datetime.now(UTC).isoformat(),
         "profiles": ("final fields linearly interpolated in x onto the common grid `x` (1D; in multi-D "
                      "bin means along x, empty bins interpolated), NaN outside each variant's particles"),
         "dimension": dimension,

@@ -10,6 +10,7 @@ import numpy as np
 
 from framework.study.dataset import NONE, varied
 
+
 def _component(cfg: dict, section: str) -> str:
     table = cfg.get(section)
     return table["name"] if isinstance(table, dict) else NONE

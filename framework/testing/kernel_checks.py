@@ -20,7 +20,8 @@ def check_kernel_functions(kernel) -> None:
     if not kernel.support > 0:
         fail(kernel, "the kernel contract", f"support = {kernel.support!r} must be > 0 (in units of h)")
     if not set(kernel.dimensions) <= {1, 2, 3} or not kernel.dimensions:
-        fail(kernel, "the kernel contract", f"dimensions = {kernel.dimensions!r} must be a non-empty subset of (1, 2, 3)")
+        fail(kernel, "the kernel contract",
+             f"dimensions = {kernel.dimensions!r} must be a non-empty subset of (1, 2, 3)")
     for d in kernel.dimensions:
         pair = kernel.functions(d)
         if len(pair) != 2:
@@ -38,7 +39,7 @@ def check_kernel_normalisation(kernel) -> None:
         w, _ = _kernel_functions(kernel, d)
         for h in (0.6, 1.7):
             edges = [kernel.support * h * k / 8 for k in range(9)]
-            total = sum(integrate.quad(lambda r: w(r, h) * shell[d](r), a, b, epsabs=1e-13, epsrel=1e-12,
+            total = sum(integrate.quad(lambda r, w=w, h=h, d=d: w(r, h) * shell[d](r), a, b, epsabs=1e-13, epsrel=1e-12,
                                        limit=200)[0] for a, b in zip(edges[:-1], edges[1:]))
             if not abs(total - 1.0) <= 1e-6:
                 fail(kernel, "normalisation", f"the integral of W over {d}D is {total:.9g} for h = {h} (expected 1)")

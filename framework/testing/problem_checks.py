@@ -42,15 +42,17 @@ def check_problem_initial_conditions(problem) -> None:
     thermal = "pressure" if "pressure" in state.fields else "internal_energy"
     if thermal not in state.fields:
         fail(problem, "valid initial conditions", "particles need a pressure (or internal_energy) field")
-    checks = [("position", np.isfinite(state.position).all(axis=1)), ("velocity", np.isfinite(state.velocity).all(axis=1))]
+    checks = [("position", np.isfinite(state.position).all(axis=1)),
+              ("velocity", np.isfinite(state.velocity).all(axis=1))]
     for field in ("mass", "density", thermal):
         values = state.fields[field]
         checks.append((field, np.isfinite(values) & (values > 0)))
     for field, ok in checks:
         if not ok.all():
             i = first_index(~ok)
+            positive = "" if field in ("position", "velocity") else " and > 0"
             fail(problem, "valid initial conditions", f"particle {int(state.ids[i])} has {field} = "
-                 f"{np.asarray(state.fields[field][i]).tolist()!r} (must be finite{'' if field in ('position', 'velocity') else ' and > 0'}; "
+                 f"{np.asarray(state.fields[field][i]).tolist()!r} (must be finite{positive}; "
                  f"{int((~ok).sum())} of {n} particles)")
     if np.unique(state.ids).size != n:
         fail(problem, "valid initial conditions", "particle ids are not unique")

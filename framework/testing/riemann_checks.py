@@ -22,7 +22,8 @@ def _states(n: int, seed: int, decades: float = 3.0, machs: float = 20.0, gamma:
 
 def _state_text(states, i: int, gamma: float) -> str:
     rl, ul, pl, rr, ur, pr = (float(a[i]) for a in states)
-    return f"left (rho, u, p) = ({rl:.6g}, {ul:.6g}, {pl:.6g}), right = ({rr:.6g}, {ur:.6g}, {pr:.6g}), gamma = {gamma:.6g}"
+    return (f"left (rho, u, p) = ({rl:.6g}, {ul:.6g}, {pl:.6g}), right = ({rr:.6g}, {ur:.6g}, {pr:.6g}), "
+            f"gamma = {gamma:.6g}")
 
 
 def check_riemann_star_function(solver) -> None:

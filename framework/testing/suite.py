@@ -10,17 +10,34 @@ from __future__ import annotations
 import pytest
 
 from framework.testing.common_checks import ConformanceError, check_metadata
-from framework.testing.integrator_checks import (check_integrator_convergence, check_integrator_fixed_particles,
-                                                 check_integrator_sod_run)
-from framework.testing.kernel_checks import (check_kernel_compact_support, check_kernel_functions,
-                                             check_kernel_gradient, check_kernel_normalisation,
-                                             check_kernel_positivity, check_kernel_sod_run)
+from framework.testing.integrator_checks import (
+    check_integrator_convergence,
+    check_integrator_fixed_particles,
+    check_integrator_sod_run,
+)
+from framework.testing.kernel_checks import (
+    check_kernel_compact_support,
+    check_kernel_functions,
+    check_kernel_gradient,
+    check_kernel_normalisation,
+    check_kernel_positivity,
+    check_kernel_sod_run,
+)
 from framework.testing.method_checks import check_method_contract, check_method_sod_run, check_method_uniform
-from framework.testing.problem_checks import (check_problem_config, check_problem_exact_at_t0,
-                                              check_problem_initial_conditions)
-from framework.testing.riemann_checks import (check_riemann_consistency, check_riemann_mirror_symmetry,
-                                              check_riemann_positivity, check_riemann_sod, check_riemann_sod_run,
-                                              check_riemann_star_function, check_riemann_vacuum)
+from framework.testing.problem_checks import (
+    check_problem_config,
+    check_problem_exact_at_t0,
+    check_problem_initial_conditions,
+)
+from framework.testing.riemann_checks import (
+    check_riemann_consistency,
+    check_riemann_mirror_symmetry,
+    check_riemann_positivity,
+    check_riemann_sod,
+    check_riemann_sod_run,
+    check_riemann_star_function,
+    check_riemann_vacuum,
+)
 
 
 def _conform(check, component, *args) -> None:

@@ -22,7 +22,6 @@ from framework.codegen import DW, W
 from framework.components import Method, Params
 from framework.neighbours import NeighbourSearch
 
-
 #: det(E_i) below this (E_i = I for a full, regular neighbourhood): E_i is treated as singular
 DET_MIN = 1e-2
 

@@ -23,8 +23,17 @@ from pydantic import Field
 
 from framework.codegen import DW
 from framework.hookspecs import hookimpl
-from plugins.methods._common import (GradientParams, SPHMethod, SPHParams, corrected, correction_matrices,
-                                     min_or_nan, row_dot, separation, store_rates)
+from plugins.methods._common import (
+    GradientParams,
+    SPHMethod,
+    SPHParams,
+    corrected,
+    correction_matrices,
+    min_or_nan,
+    row_dot,
+    separation,
+    store_rates,
+)
 
 
 def av_sph_rates(x, v, m, rho, p, c, h, fixed, offsets, indices, box,

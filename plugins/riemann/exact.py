@@ -17,8 +17,14 @@ import numpy as np
 
 from framework.components import JitFunction, RiemannSolver
 from framework.hookspecs import hookimpl
-from plugins.riemann._common import (adaptive_guess, pressure_function, rarefaction_velocity,
-                                     sound_speed, sound_speeds_and_vacuum, trrs_pressure)
+from plugins.riemann._common import (
+    adaptive_guess,
+    pressure_function,
+    rarefaction_velocity,
+    sound_speed,
+    sound_speeds_and_vacuum,
+    trrs_pressure,
+)
 
 TOL = 1e-10
 MAX_ITER = 50

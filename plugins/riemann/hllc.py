@@ -13,8 +13,12 @@ import numba
 
 from framework.components import JitFunction, Params, RiemannSolver
 from framework.hookspecs import hookimpl
-from plugins.riemann._common import (davis_wave_speeds, einfeldt_wave_speeds, pressure_wave_speeds,
-                                     sound_speeds_and_vacuum)
+from plugins.riemann._common import (
+    davis_wave_speeds,
+    einfeldt_wave_speeds,
+    pressure_wave_speeds,
+    sound_speeds_and_vacuum,
+)
 
 
 @numba.njit(cache=True)

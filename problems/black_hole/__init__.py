@@ -8,11 +8,16 @@ the example run configuration (docs/black_hole.md).
 """
 
 from framework.hookspecs import hookimpl
-from problems.black_hole.measurement import (ASYMMETRY_ONSET, axisymmetric_until, measure_shock_radius,
-                                             steepest_jump_radius, summary)
 from problems.black_hole.analytic import potential
 from problems.black_hole.diagnostics import AZIMUTHAL_MODES
 from problems.black_hole.inflow import ASPECT
+from problems.black_hole.measurement import (
+    ASYMMETRY_ONSET,
+    axisymmetric_until,
+    measure_shock_radius,
+    steepest_jump_radius,
+    summary,
+)
 from problems.black_hole.problem import PRESETS, BlackHole, BlackHoleParams
 from problems.black_hole.sector import IMAGE_REACH, SEAM, sector_azimuth, wrap_azimuth
 

@@ -160,10 +160,12 @@ class BlackHoleDiagnostics:
         length = {"units": "code length"}
         scalar = lambda value, attrs, long: ((), np.float64(value), {**attrs, "long_name": long})  # noqa: E731
         return {
-            "radius": (("radius",), np.sqrt(edges[1:] * edges[:-1]), {**length, "long_name": "radial bin centre (geometric)"}),
+            "radius": (("radius",), np.sqrt(edges[1:] * edges[:-1]), {
+                **length, "long_name": "radial bin centre (geometric)"}),
             "radius_edge": (("radius_edge",), edges, {**length, "long_name": "radial bin edge"}),
             "analytic_radius": (("analytic_radius",), rr, {**length, "long_name": "radius of the analytic curves"}),
-            "analytic_mach": (("analytic_radius",), prof.mach, {"units": "1", "long_name": "analytic radial Mach number"}),
+            "analytic_mach": (("analytic_radius",), prof.mach, {
+                "units": "1", "long_name": "analytic radial Mach number"}),
             "analytic_angular_momentum": (("analytic_radius",), lam, {
                 "units": "code length code velocity", "long_name": "analytic specific angular momentum"}),
             "analytic_surface_density": (("analytic_radius",), prof.density, {
@@ -173,7 +175,8 @@ class BlackHoleDiagnostics:
             "analytic_bernoulli": (("analytic_radius",), bern, {
                 "units": "code velocity^2", "long_name": "analytic Bernoulli constant"}),
             "analytic_shock_radius": scalar(sol.shock_radius, length, "analytic standing-shock radius (outer, stable)"),
-            "analytic_inner_shock_radius": scalar(sol.inner_shock_radius, length, "analytic inner (unstable) shock radius"),
+            "analytic_inner_shock_radius": scalar(sol.inner_shock_radius, length,
+                                                  "analytic inner (unstable) shock radius"),
             "inner_sonic_radius": scalar(sol.inner_sonic, length, "analytic inner sonic point"),
             "outer_sonic_radius": scalar(sol.outer_sonic, length, "analytic outer sonic point"),
             "injection_mass_rate": scalar(inflow.particle_mass * inflow.n / inflow.period,

@@ -120,8 +120,8 @@ class BlackHole(BlackHoleDiagnostics, Problem):
                         "angular_momentum_profile", "surface_density_profile", "mass_flux_profile",
                         "bernoulli_profile", "bin_count", "enclosed_mass", "shock_radius",
                         "shock_radius_steepest", "n_injected", "n_absorbed", "n_outflow", "n_split", "n_removed",
-                        "n_fluid", "n_buffer", "n_ghost", "fluid_mass", "injected_mass", "absorbed_mass", "outflow_mass",
-                        "azimuthal_mode_amplitude")
+                        "n_fluid", "n_buffer", "n_ghost", "fluid_mass", "injected_mass", "absorbed_mass",
+                        "outflow_mass", "azimuthal_mode_amplitude")
 
     def __init__(self, params=None):
         super().__init__(params)
@@ -236,7 +236,7 @@ class BlackHole(BlackHoleDiagnostics, Problem):
         crossed = [(j, i0) for j, i0 in self._rings if j * inflow.period - t <= 0.0]
         if crossed:
             ids = state.ids
-            for j, i0 in crossed:
+            for _j, i0 in crossed:
                 turn = (ids >= i0) & (ids < i0 + inflow.per_ring)
                 state.fixed[turn] = False
                 self.counters["n_injected"] += int(turn.sum())

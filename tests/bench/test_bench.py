@@ -17,7 +17,7 @@ def test_fused_ceiling_computes_the_same_rates(dimension, n):
 
 
 def test_fused_steps_follow_a_framework_run():
-    from framework.scheduler import Simulation  # noqa: PLC0415
+    from framework.scheduler import Simulation
 
     cfg = common.config(2, 900, "gsph-method2", "hllc", {}, steps=5, threads=1)
     sim = Simulation(cfg)
@@ -59,7 +59,7 @@ def test_targets_read_the_sections():
 
 def test_gsph_bench_runs_python_m_bench(monkeypatch, tmp_path):
     """``gsph bench ARGS`` runs ``python -m bench ARGS`` (the framework imports no benchmark)."""
-    from framework import cli  # noqa: PLC0415
+    from framework import cli
 
     seen = []
     monkeypatch.setattr(cli.subprocess, "call", lambda command: seen.append(command) or 0)

@@ -14,8 +14,7 @@ import numpy as np
 import pytest
 
 import framework
-from framework.components import Integrator, JitFunction, Kernel, Problem, RiemannSolver
-from framework.particles import ParticleSet
+from framework.components import JitFunction, RiemannSolver
 from framework.registry import builtin_plugins, get_registry
 from framework.testing import (  # noqa: F401  (collected here: the suite over every component)
     ConformanceError,
@@ -218,7 +217,7 @@ def test_pytest_option_runs_the_suite_from_anywhere(tmp_path):
 
 
 def _env() -> dict:
-    import os  # noqa: PLC0415
+    import os
 
     return {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTEST_ADDOPTS")}
 
@@ -264,14 +263,14 @@ def test_example_plugin_in_a_study():
 def _wheel_without_isolation() -> bool:
     """Whether the environment's setuptools can build a wheel without fetching anything."""
     try:
-        import setuptools  # noqa: PLC0415
+        import setuptools
     except ImportError:
         return False
     version = tuple(int(p) for p in setuptools.__version__.split(".")[:2])
     if version >= (70, 1):
         return True
     try:
-        import wheel  # noqa: F401, PLC0415
+        import wheel  # noqa: F401
     except ImportError:
         return False
     return True

@@ -147,11 +147,11 @@ def run_block(block: Block, namespace: dict, workdir: Path) -> None:
 
 
 def check_toml(block: Block, data: dict) -> None:
-    from framework.config import ConfigError, RunConfig  # noqa: PLC0415
+    from framework.config import ConfigError, RunConfig
 
     try:
         if "study" in data:
-            from framework.study import StudyConfig  # noqa: PLC0415
+            from framework.study import StudyConfig
 
             StudyConfig.load(data)
         elif "problem" in data:
@@ -325,7 +325,7 @@ def test_runner_reports_failures_with_file_and_line(tmp_path, body, message):
 
 def test_user_guide_reference_is_generated_from_the_code():
     """The config, CLI and output references in docs/user-guide.md equal what the code generates."""
-    from framework import reference  # noqa: PLC0415
+    from framework import reference
 
     stale = reference.stale((DOCS / "user-guide.md").read_text())
     assert not stale, (f"docs/user-guide.md: generated sections {stale} are out of date; run "
@@ -333,7 +333,7 @@ def test_user_guide_reference_is_generated_from_the_code():
 
 
 def test_reference_update_replaces_only_the_regions():
-    from framework import reference  # noqa: PLC0415
+    from framework import reference
 
     text = ("intro\n" + reference.BEGIN.format(name="cli") + "\nold\n" + reference.END.format(name="cli") + "\nend\n")
     new = reference.update(text, {"cli": "new\n"})

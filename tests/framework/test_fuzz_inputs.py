@@ -41,7 +41,6 @@ from framework.registry import component_names
 from problems.sod import PRESETS
 
 
-
 def fuzz(examples: int):
     """hypothesis settings of these tests: ``examples`` cases, no deadline (first calls import
     the registry), and the fixtures (capsys, monkeypatch) are shared on purpose."""
@@ -127,10 +126,10 @@ TYPED = {  # (section, key): strategy of wrong types
 
 
 def valid_keys(base: dict, section: str) -> set[str]:
-    from framework.registry import get_component  # noqa: PLC0415
+    from framework.registry import get_component
 
     if section == "run":
-        from framework.config import RunSection  # noqa: PLC0415
+        from framework.config import RunSection
 
         return set(RunSection.model_fields)
     name = base.get(section, {}).get("name") or {"kernel": "cubic-spline", "integrator": "euler",
@@ -284,7 +283,7 @@ def assert_bad_input(rc: int, out: str, err: str, expected: list[str]) -> str:
 @pytest.fixture
 def no_runs(monkeypatch):
     """Fail the test if a malformed input ever reaches the time loop."""
-    from framework import scheduler  # noqa: PLC0415
+    from framework import scheduler
 
     def refuse(self, *args, **kwargs):
         raise AssertionError(f"a malformed input started a run: {self.config.to_json()}")
@@ -469,7 +468,7 @@ def test_directory_as_config_file(tmp_path, capsys, no_runs):
 
 
 def test_resume_from_a_file_that_is_not_a_run(tmp_path, capsys, no_runs):
-    import xarray as xr  # noqa: PLC0415
+    import xarray as xr
 
     garbage, plain = tmp_path / "garbage.nc", tmp_path / "plain.nc"
     garbage.write_bytes(b"\x89HDF not really")

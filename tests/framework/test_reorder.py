@@ -55,7 +55,7 @@ def test_reordered_run_matches_and_really_reorders():
 
 
 def test_reordered_run_is_identical_for_any_thread_count():
-    import numba  # noqa: PLC0415
+    import numba
 
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs 2 numba threads")

@@ -15,9 +15,16 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
+from problems.black_hole import (
+    BlackHole,
+    BlackHoleParams,
+    measure_shock_radius,
+    potential,
+    sector_azimuth,
+    steepest_jump_radius,
+    summary,
+)
 from problems.black_hole.analytic import solve
-from problems.black_hole import (BlackHole, BlackHoleParams, measure_shock_radius, potential,
-                                 sector_azimuth, steepest_jump_radius, summary)
 from tests.conftest import ROOT
 
 LAM, E, GAMMA, R_B = 1.9, 0.003, 4.0 / 3.0, 50.0

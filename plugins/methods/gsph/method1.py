@@ -26,8 +26,17 @@ import numpy as np
 from framework.codegen import STAR, W
 from framework.hookspecs import hookimpl
 from plugins.methods._common import min_or_nan, separation
-from plugins.methods.gsph.base import (AHEAD, BEHIND, M0, GSPHMethod, interface_length, projected_weight,
-                                       side_mean, start_particle, velocity_along)
+from plugins.methods.gsph.base import (
+    AHEAD,
+    BEHIND,
+    M0,
+    GSPHMethod,
+    interface_length,
+    projected_weight,
+    side_mean,
+    start_particle,
+    velocity_along,
+)
 
 #: the quantities f of sums[slot, side, q, f] (a row per numba thread) after M0 (f = 0):
 #: p_R (23), v_R cos (24), |Delta x| (25)

@@ -26,9 +26,20 @@ from pydantic import Field
 from framework.codegen import STAR, W
 from framework.hookspecs import hookimpl
 from plugins.methods._common import min_or_nan, separation
-from plugins.methods.gsph.base import (AHEAD, BEHIND, M0, GSPHMethod, GSPHParams, axis_component,
-                                       eigen_frames, interface_length, projected_weight, side_mean,
-                                       start_particle, velocity_on_axis)
+from plugins.methods.gsph.base import (
+    AHEAD,
+    BEHIND,
+    M0,
+    GSPHMethod,
+    GSPHParams,
+    axis_component,
+    eigen_frames,
+    interface_length,
+    projected_weight,
+    side_mean,
+    start_particle,
+    velocity_on_axis,
+)
 
 #: the quantities f of sums[slot, side, q, f] (a row per numba thread) after M0 (f = 0):
 #: rho (35), p (36), v . x* (37), |Delta x| (38)

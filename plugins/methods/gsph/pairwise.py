@@ -47,8 +47,15 @@ from pydantic import Field
 
 from framework.codegen import DW, STAR
 from framework.hookspecs import hookimpl
-from plugins.methods._common import (GradientParams, corrected, correction_matrices, min_or_nan, row_dot,
-                                     separation, store_rates)
+from plugins.methods._common import (
+    GradientParams,
+    corrected,
+    correction_matrices,
+    min_or_nan,
+    row_dot,
+    separation,
+    store_rates,
+)
 from plugins.methods.gsph.base import GSPHMethod, GSPHParams, axis_component
 
 #: gradient fields: rho, p, then the velocity components

@@ -133,7 +133,7 @@ def test_sod_mass_exact_and_energy_drift_small(standard_sod):
     """The rates conserve energy exactly (cloud test above); forward Euler in time does not:
     the drift is its time error, O(dt) (the waves never reach the boundary particles)."""
     ds = standard_sod[2]
-    mass, energy = ds["total_mass"].values, ds["total_energy"].values
+    mass = ds["total_mass"].values
     assert np.max(np.abs(mass - mass[0])) < 1e-12 * mass[0]
     assert 0.0 < abs(ds.attrs["energy_drift"]) < 1e-4
 

@@ -29,7 +29,7 @@ def jittered_lattice(dimension, n=12, jitter=0.3, seed=3):
 @pytest.mark.parametrize("dimension", [1, 2, 3])
 def test_corrected_gradient_is_exact_for_linear_fields(dimension):
     """sum_k (m_k/rho_k) (q_k - q_i) E_i^-T grad_i W_ik = grad q for q = c . r + q0."""
-    from framework.particles import ParticleSet  # noqa: PLC0415
+    from framework.particles import ParticleSet
 
     x, interior = jittered_lattice(dimension)
     n = len(x)
@@ -75,7 +75,7 @@ def test_kernel_gradient_factor_is_removed_on_a_1d_lattice(name):
     """On a cubic-spline lattice at eta 1.2, sum_k V_k (x_k - x_i) dW/dx = 1.0224: the kernel
     gradient's forces are 2.2 % too strong; the linearly exact form divides it out (E_i = 1.0224;
     continuity density keeps rho = 1 and h = 1.2 dx exactly)."""
-    from framework.particles import ParticleSet  # noqa: PLC0415
+    from framework.particles import ParticleSet
 
     n = 64
     x = ((np.arange(n) + 0.5) / n)[:, None]
