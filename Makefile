@@ -1,6 +1,6 @@
 # Two commands, each sets itself up on a fresh machine:
 #   make demo   - create .venv, install gsph, run the Sod method comparison (out/sod_demo.*)
-#   make test   - create .venv, install gsph with test extras, run the test suite
+#   make test   - create .venv, install gsph with test extras, lint (ruff), run the test suite
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -21,6 +21,7 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pip install --quiet --no-deps ./docs/examples/gsph-lucy  # the example plugin (docs/plugins.md)
+	$(BIN)/ruff check .
 	$(BIN)/python -m pytest
 
 bench: $(STAMP)

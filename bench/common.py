@@ -19,7 +19,8 @@ import numpy as np
 VARIANTS = (("av-sph", None, {}),
             ("gsph-method1", "exact", {}), ("gsph-method1", "hllc", {}), ("gsph-method1", "two-shock", {}),
             ("gsph-method2", "exact", {}), ("gsph-method2", "hllc", {}), ("gsph-method2", "two-shock", {}),
-            ("gsph-method2", "hllc", {"axes": "eigen"}), ("gsph-pairwise", "hllc", {}))
+            ("gsph-method2", "hllc", {"axes": "eigen"}), ("gsph-pairwise", "hllc", {}),
+            ("gsph-pairwise", "hllc", {"gradient": "kernel"}))
 
 #: the set-up of the performance targets (docs/performance.md): standard Sod, N = 720,
 #: fixed dt = 1e-4 to t = 0.15 (1500 steps)

@@ -208,6 +208,13 @@ def targets(sections: dict) -> list[dict]:
         share = max((x["phases"].get("neighbours", 0.0), x["label"]) for x in steps
                     if x["dimension"] == 2 and x["n_target"] == r["n_target"])
         rows[-1]["note"] = f"largest share among the 2D N = {r['n_particles']} variants: {share[0]:.2f} ({share[1]})"
+    pairwise = {(r["options"].get("gradient", "linear-exact"), r["n_target"]): r for r in steps
+                if r["dimension"] == 2 and r["method"] == "gsph-pairwise"}
+    sizes = sorted(n for g, n in pairwise if g == "kernel" and ("linear-exact", n) in pairwise)
+    if sizes:
+        n = min(sizes, key=lambda n: abs(n - 100_000))
+        add(f"2D N = {pairwise['kernel', n]['n_particles']}: gsph-pairwise step, linear-exact / kernel gradient",
+            pairwise["linear-exact", n]["step_time"] / pairwise["kernel", n]["step_time"], 1.3, "x")
     thr = [r for r in sections.get("threads", {}).get("rows", []) if "ours_speedup" in r]
     if thr:
         r = thr[0]
