@@ -19,10 +19,12 @@ AV = {"name": "av-sph"}
 PW = {"name": "gsph-pairwise"}
 
 
-def run(problem, method, riemann=None, integrator="euler", **run_section):
+def run(problem, method, riemann=None, integrator="euler", kernel=None, **run_section):
     """One run; the paper's Euler update (31)-(33) throughout this file unless named."""
     cfg = {"problem": problem, "method": method, "integrator": {"name": integrator},
            "run": {"snapshots": 2, **run_section}}
+    if kernel is not None:
+        cfg["kernel"] = {"name": kernel}
     if riemann is not None:
         cfg["riemann"] = {"name": riemann}
     ds = framework.run(cfg, progress=False)
@@ -57,7 +59,8 @@ def plateau_values(ds, left, right, x0=0.0):
 
 @pytest.fixture(scope="module")
 def av_paper():
-    return run(PAPER, AV)
+    """AV-SPH as the paper ran it: cubic spline, eta 1.2, the kernel gradient."""
+    return run(PAPER, {**AV, "gradient": "kernel"}, kernel="cubic-spline")
 
 
 @pytest.mark.parametrize("riemann", ["exact", "hllc", "two-shock"])
@@ -111,7 +114,7 @@ def test_1d_method1_and_method2_agree_within_their_errors(standard_runs):
 @pytest.mark.parametrize("dimension", [1, 2, 3])
 @pytest.mark.parametrize("method", [AV, M1, M2, M2_EIGEN, PW], ids=["av-sph", "m1", "m2", "m2-eigen", "pairwise"])
 def test_uniform_state_does_not_evolve(method, dimension):
-    n = {1: 24, 2: 10, 3: 6}[dimension]
+    n = {1: 24, 2: 10, 3: 8}[dimension]  # the quintic's support 3h must fit in half the box
     dt = 1e-3
     for velocity in ((), (0.3, -0.2, 0.1)[:dimension]):
         problem = {"name": "uniform", "dimension": dimension, "n_per_axis": n, "velocity": list(velocity)}
