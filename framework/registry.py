@@ -40,6 +40,7 @@ BUILTIN_PLUGINS = {
     "problem.sod-2d": "problems.sod_2d",
     "problem.uniform": "problems.uniform",
     "problem.black-hole": "problems.black_hole",
+    "problem.gresho": "problems.gresho",
 }
 
 

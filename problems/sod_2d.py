@@ -1,31 +1,43 @@
 """Sod shock tube in a 2D box, periodic in y: the multi-D methods against the 1D exact solution.
 
-Every row of the lattice is the 1D ``sod`` lattice (same presets and parameters, same
-spacing along x: dx_K = m_1D / rho_K), and all rows share one spacing dy, the geometric
-mean sqrt(dx_L dx_R), so that each particle carries m = rho_K dx_K dy (equal masses on
-both sides, as in 1D) and the aspect ratio dx/dy is sqrt(rho_R/rho_L) on the left and
-its inverse on the right. ``rows`` rows fill the period rows * dy. Common rows keep the
-lattice mirror-symmetric about every row, so on a lattice the flow stays planar; with
-``jitter`` > 0 every fluid particle is displaced by a uniform random fraction in
-[-jitter, jitter] of dx_K and dy (seeded by ``seed``), density and pressure unchanged.
+The 1D ``sod`` lattice (same presets and parameters; spacing dx_K = m_1D / rho_K along
+x) and ``rows`` fix the particle mass m = rho_K dx_K dy and the period W = rows * dy,
+dy = sqrt(dx_L dx_R). ``arrangement`` places the particles:
 
-Boundary particles (fixed) extend each row by ``boundary_layers`` beyond both ends, as in
-1D. Particle ids run row-fastest: id = column * rows + row. ``exact`` is the 1D exact
-solution along x.
+- ``"rows"``: every row is the 1D lattice and all rows share dy, so the cells are
+  anisotropic (dx/dy = sqrt(rho_R/rho_L) on the left, its inverse on the right);
+  common rows keep the lattice mirror-symmetric about every row.
+- ``"lattice"``, ``"hexagonal"``, ``"glass"`` (:mod:`framework.arrangements`): isotropic;
+  each half K fills [end, interface] x [0, W) at the spacing s_K = sqrt(m / rho_K)
+  with its own row count, the counts rounded so it tiles its half exactly
+  (m_K = rho_K * half area / count: equal masses up to that rounding).
+
+Boundary particles (fixed) continue the arrangement ``boundary_layers`` spacings beyond
+both ends (for ``"rows"``: each row, as in 1D; otherwise copies of the half shifted by
+its length). With ``jitter`` > 0 every fluid particle is displaced by a uniform random
+fraction in [-jitter, jitter] of its spacing along each axis (seeded by ``seed``),
+density and pressure unchanged. Particle ids run along y fastest: for ``"rows"`` id =
+column * rows + row; otherwise by x, then y. ``exact`` is the 1D exact solution along x.
 """
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 from pydantic import Field
 
+from framework.arrangements import arrange
 from framework.hookspecs import hookimpl
 from framework.particles import ParticleSet
 from problems.sod import Sod, SodParams
 
 
 class Sod2DParams(SodParams):
-    rows: int = Field(12, ge=1, description="lattice rows across the periodic y direction")
+    rows: int = Field(12, ge=1, description="rows of the 1D lattice across the periodic y direction; "
+                      "they fix the period and the particle mass")
+    arrangement: Literal["lattice", "hexagonal", "glass", "rows"] = Field(
+        "lattice", description="particle arrangement: isotropic per half, or the 1D lattice in equal rows")
     jitter: float = Field(0.0, ge=0, lt=0.5, description="random displacement, fraction of the spacing")
     seed: int = Field(0, description="seed of the jitter")
 
@@ -45,6 +57,42 @@ class Sod2D(Sod):
         return dx_l, dx_r, float(np.sqrt(dx_l * dx_r))
 
     def initial_particles(self):
+        if self.params.arrangement == "rows":
+            return self.rows()
+        prm = self.params
+        (a, b), x0, nb = prm.domain, prm.interface, prm.boundary_layers
+        dx_l, _, dy = self.spacing()
+        width = prm.rows * dy
+        mass = prm.left.density * dx_l * dy
+        parts = []
+        for lo, hi, outward, rho in ((a, x0, -1.0, prm.left.density), (x0, b, 1.0, prm.right.density)):
+            s = float(np.sqrt(mass / rho))
+            fluid = arrange(prm.arrangement, (lo, 0.0), (hi, width), s, (False, True))
+            m = rho * (hi - lo) * width / len(fluid)
+            copies = int(np.ceil(nb * s / (hi - lo)))
+            ends = np.concatenate([fluid + [outward * k * (hi - lo), 0.0] for k in range(1, copies + 1)]
+                                  + [np.zeros((0, 2))])
+            ends = ends[(ends[:, 0] > lo - nb * s) & (ends[:, 0] < hi + nb * s)]
+            for x, fixed in ((fluid, False), (ends, True)):
+                parts.append((x, np.full(len(x), m), np.full(len(x), s), np.full(len(x), fixed),
+                              np.full(len(x), outward < 0)))
+        x = np.concatenate([p[0] for p in parts])
+        order = np.lexsort((x[:, 1], x[:, 0]))
+        x, m, s, fixed, left = (np.concatenate([p[i] for p in parts])[order] for i in range(5))
+        if prm.jitter > 0:
+            rng = np.random.default_rng(prm.seed)
+            free = ~fixed
+            x[free] += prm.jitter * s[free, None] * rng.uniform(-1.0, 1.0, (free.sum(), 2))
+        return self._particles(x, m, left, fixed)
+
+    def _particles(self, x, m, left, fixed):
+        prm = self.params
+        pick = lambda attr: np.where(left, getattr(prm.left, attr), getattr(prm.right, attr))  # noqa: E731
+        velocity = np.stack([pick("velocity"), np.zeros(len(x))], axis=1)
+        return ParticleSet(x, velocity, m, pick("density"), pressure=pick("pressure"), fixed=fixed)
+
+    def rows(self):
+        """The ``"rows"`` arrangement: the 1D lattice repeated in ``rows`` rows of spacing dy."""
         prm = self.params
         x1, m1, left1, fixed1 = self.lattice()
         dy = self.spacing()[2]
@@ -58,10 +106,7 @@ class Sod2D(Sod):
             free = ~fixed
             x[free] += prm.jitter * dx[free] * rng.uniform(-1.0, 1.0, free.sum())
             y[free] += prm.jitter * dy * rng.uniform(-1.0, 1.0, free.sum())
-        pick = lambda attr: np.where(left, getattr(prm.left, attr), getattr(prm.right, attr))  # noqa: E731
-        velocity = np.stack([pick("velocity"), np.zeros(x.size)], axis=1)
-        return ParticleSet(np.stack([x, y], axis=1), velocity, np.repeat(m1, rows) * dy, pick("density"),
-                           pressure=pick("pressure"), fixed=fixed)
+        return self._particles(np.stack([x, y], axis=1), np.repeat(m1, rows) * dy, left, fixed)
 
     def periodic_box(self):
         return np.array([0.0, self.params.rows * self.spacing()[2]])

@@ -1,8 +1,10 @@
 """A uniform state in a periodic box: the null test of a particle method.
 
-``n_per_axis``^d equal-mass particles on a cubic lattice filling the periodic box
-[0, length)^d, all with the same density, pressure and velocity (at rest by default,
-or in uniform motion). The exact solution is the initial state, carried along: any
+Equal-mass particles filling the periodic box [0, length)^d at the spacing
+length / ``n_per_axis`` (``n_per_axis``^d of them on the default cubic lattice; the
+``arrangement`` can also be ``"hexagonal"`` or ``"glass"``, :mod:`framework.arrangements`),
+all with the same density, pressure and velocity (at rest by default, or in uniform
+motion). The exact solution is the initial state, carried along: any
 evolution beyond round-off is spurious (for the GSPH methods it exercises the
 missing-side rule and the eigen-axis fallback). No boundary particles.
 """
@@ -14,6 +16,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
+from framework.arrangements import arrange
 from framework.components import Params, Problem
 from framework.hookspecs import hookimpl
 from framework.particles import ParticleSet
@@ -29,6 +32,8 @@ class UniformParams(Params):
                                         "components (missing ones are 0)")
     gamma: float = Field(1.4, gt=1.0, description="adiabatic index")
     t_end: float = Field(1.0, gt=0)
+    arrangement: Literal["lattice", "hexagonal", "glass"] = Field(
+        "lattice", description="particle arrangement (framework.arrangements)")
 
     @model_validator(mode="after")
     def _velocity(self):
@@ -49,7 +54,7 @@ class _Dimension:
 
 class Uniform(Problem):
     name = "uniform"
-    description = "Uniform state (at rest or in uniform motion) in a periodic box, on a lattice"
+    description = "Uniform state (at rest or in uniform motion) in a periodic box"
     Params = UniformParams
     dimension = _Dimension()
 
@@ -64,12 +69,10 @@ class Uniform(Problem):
 
     def initial_particles(self):
         prm, d = self.params, self.dimension
-        dx = prm.length / prm.n_per_axis
-        line = (np.arange(prm.n_per_axis) + 0.5) * dx
-        grid = np.meshgrid(*([line] * d), indexing="ij")
-        x = np.stack([g.ravel() for g in grid], axis=1)
+        x = arrange(prm.arrangement, np.zeros(d), np.full(d, prm.length), prm.length / prm.n_per_axis,
+                    np.ones(d, bool))
         n = x.shape[0]
-        return ParticleSet(x, np.tile(self.velocity, (n, 1)), prm.density * dx**d, prm.density,
+        return ParticleSet(x, np.tile(self.velocity, (n, 1)), prm.density * prm.length**d / n, prm.density,
                            pressure=prm.pressure)
 
     def periodic_box(self):
