@@ -373,7 +373,8 @@ def test_report_of_a_study_where_nothing_completed(tmp_path):
 
 def test_two_dimensional_variants_get_bin_mean_profiles_along_x():
     ds = compare({"study": {"grid": 20},
-                  "base": {"problem": {"name": "sod-2d", "preset": "standard", "n_particles": 40, "rows": 12},
+                  "base": {"problem": {"name": "sod-2d", "preset": "standard", "n_particles": 40, "rows": 12,
+                                       "arrangement": "rows"},
                            "method": "av-sph", "run": {"snapshots": 1, "t_end": 0.05}},
                   "matrix": {"problem.n_particles": [40]}})
     assert list(ds["status"].values) == ["completed"] and ds.attrs["dimension"] == 2

@@ -40,7 +40,7 @@ RATIO_TO_LATTICE, AGAINST_LATTICE, TRANSVERSE = 2.0, 0.05, 0.5
 
 def run(method: str, jitter: float, seed: int = 1):
     cfg = {"problem": {"name": "sod-2d", "preset": "standard", "n_particles": N, "rows": ROWS,
-                       "jitter": jitter, "seed": seed},
+                       "arrangement": "rows", "jitter": jitter, "seed": seed},
            "method": METHODS[method], "run": {"snapshots": 2}}
     return framework.run(cfg, progress=False)
 

@@ -178,7 +178,7 @@ def test_sod_2d_matches_1d(method):
 
     n, rows = 200, 8
     one_d = run({**PAPER, "n_particles": n}, method)
-    problem = {"name": "sod-2d", "preset": "paper", "n_particles": n, "rows": rows}
+    problem = {"name": "sod-2d", "preset": "paper", "n_particles": n, "rows": rows, "arrangement": "rows"}
     ds = run(problem, method)
     x, averaged = y_averaged(ds, rows)
     sod_2d = get_component("problem", "sod-2d")({k: v for k, v in problem.items() if k != "name"})
@@ -191,7 +191,8 @@ def test_sod_2d_matches_1d(method):
 
 
 def test_sod_2d_lattice_has_equal_masses_and_rows():
-    problem = get_component("problem", "sod-2d")({"preset": "standard", "n_particles": 100, "rows": 9})
+    problem = get_component("problem", "sod-2d")({"preset": "standard", "n_particles": 100, "rows": 9,
+                                                  "arrangement": "rows"})
     state = problem.initial_particles()
     dx_l, dx_r, dy = problem.spacing()
     assert dy == pytest.approx(np.sqrt(dx_l * dx_r))
@@ -200,7 +201,7 @@ def test_sod_2d_lattice_has_equal_masses_and_rows():
     y = state.position[:, 1].reshape(-1, 9)
     assert np.allclose(y, y[0]) and problem.periodic_box()[1] == pytest.approx(9 * dy)
     jittered = get_component("problem", "sod-2d")({"preset": "standard", "n_particles": 100, "rows": 9,
-                                                   "jitter": 0.2, "seed": 3}).initial_particles()
+                                                   "arrangement": "rows", "jitter": 0.2, "seed": 3}).initial_particles()
     shift = jittered.position - state.position
     assert np.all(shift[state.fixed] == 0.0) and 0.0 < np.max(np.abs(shift[:, 1])) <= 0.2 * dy
 
