@@ -184,7 +184,7 @@ class Method(Component):
     evolved: ClassVar[tuple[str, ...]] = ("position", "velocity", "total_energy")
     #: integrator used when the config names none (docs/theory.md, "Integrators", says why)
     default_integrator: ClassVar[str] = "predictor-corrector"
-    #: kernel used when the config names none (docs/discretisation.md says why)
+    #: kernel used when the config names none (docs/discretisation.md: the choices)
     default_kernel: ClassVar[str] = "cubic-spline"
 
     def bind(self, dimension: int, kernel: Kernel, riemann: RiemannSolver | None, gamma: float) -> None:

@@ -445,8 +445,7 @@ class Simulation:
                  "numba_threads": numba.get_num_threads()}
         for kind in ("problem", "method", "riemann", "kernel", "integrator"):
             comp = getattr(self, kind)
-            attrs[kind] = comp.name if comp is not None else "none"
-            attrs[f"{kind}_description"] = comp.description if comp is not None else ""
+            attrs[kind], attrs[f"{kind}_description"] = ("none", "") if comp is None else (comp.name, comp.description)
         attrs.update({f"version_{k}": v for k, v in package_versions().items()})
         if self.snapshots:
             attrs["snapshot_variables"] = " ".join(self.snapshots[0]["extra"])
@@ -487,9 +486,7 @@ def _deferred_sigint():
 
 
 def _progress_bar(total: float, start: float, enabled: bool | None):
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
+    if not (sys.stderr.isatty() if enabled is None else enabled):
         return None
     from tqdm import tqdm  # noqa: PLC0415
 

@@ -112,7 +112,7 @@ class GradientParams(Params):
     """The pair-force gradient of the methods that offer the linearly exact one."""
 
     gradient: Literal["kernel", "linear-exact"] = Field(
-        "linear-exact", description="pair-force gradient: the kernel's grad_i W_ik, or its linearly exact "
+        "kernel", description="pair-force gradient: the kernel's grad_i W_ik, or its linearly exact "
         "form E_i^-T grad_i W_ik with E_i = sum_k (m_k/rho_k) (r_k - r_i) (x) grad_i W_ik")
 
 

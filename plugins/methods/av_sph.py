@@ -107,7 +107,6 @@ class AVSPH(SPHMethod):
     description = "Standard SPH (12)-(15) with Monaghan artificial viscosity (Monaghan 1992)"
     Params = AVParams
     loops = (av_sph_rates, correction_matrices)
-    default_kernel = "quintic-spline"  # as gsph-pairwise's (docs/discretisation.md)
 
     def derivatives(self, state):
         prm = self.params

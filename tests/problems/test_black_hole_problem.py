@@ -29,6 +29,11 @@ from tests.conftest import ROOT
 
 LAM, E, GAMMA, R_B = 1.9, 0.003, 4.0 / 3.0, 50.0
 
+#: the discretisation these runs were measured with (cubic spline, eta 1.2, kernel gradient):
+#: the sector images reach two supports of 2h, and the numbers below are for it
+PAPER_KERNEL = {"kernel": {"name": "cubic-spline"}}
+PAPER_GRADIENT = {"gradient": "kernel"}
+
 
 @pytest.fixture(scope="module")
 def analytic():
@@ -377,7 +382,7 @@ def inviscid_run():
     import framework
 
     cfg = {"problem": {"name": "black-hole", "preset": "fast"},
-           "method": {"name": "av-sph", "alpha": 0.0, "beta": 0.0, "energy": "monaghan"},
+           "method": {"name": "av-sph", "alpha": 0.0, "beta": 0.0, "energy": "monaghan", **PAPER_GRADIENT}, **PAPER_KERNEL,
            "integrator": {"name": "predictor-corrector"}, "run": {"snapshots": 51}}
     return framework.run(cfg, progress=False)
 
@@ -501,7 +506,7 @@ def test_empty_start_fills_from_r_b_along_the_inflow(analytic):
     t_end = 120.0
     ds = framework.run({"problem": {"name": "black-hole", "preset": "fast", "initial": "empty", "n_azimuth": 24,
                                     "t_end": t_end},
-                        "method": {"name": "av-sph", "alpha": 0.0, "beta": 0.0},
+                        "method": {"name": "av-sph", "alpha": 0.0, "beta": 0.0, **PAPER_GRADIENT}, **PAPER_KERNEL,
                         "integrator": {"name": "predictor-corrector"}, "run": {"snapshots": 5}}, progress=False)
     assert ds.attrs["status"] == "completed", ds.attrs["message"]
     sol = solve_ivp(lambda _, y: [-float(analytic.radial_velocity(y[0], "outer"))], (0, t_end), [R_B],
@@ -525,7 +530,8 @@ def shocked_runs():
     for key, split, limiter in ((0.0, 0.0, "minmod"), (1.5, 1.5, "minmod"), ("mc", 1.5, "mc")):
         cfg = {"problem": {"name": "black-hole", "preset": "fast", "initial": "shocked", "t_end": 300.0,
                            "split_aspect": split},
-               "method": {"name": "gsph-pairwise", "limiter": limiter}, "run": {"snapshots": 31}}
+               "method": {"name": "gsph-pairwise", "limiter": limiter, **PAPER_GRADIENT}, **PAPER_KERNEL,
+               "run": {"snapshots": 31}}
         runs[key] = framework.run(cfg, progress=False)
         assert runs[key].attrs["status"] == "completed", runs[key].attrs["message"]
     return runs
@@ -610,7 +616,7 @@ def disc_and_sector(request):
     for sectors in (1, 4):
         cfg = {"problem": {"name": "black-hole", "preset": "fast", "initial": "shocked", "t_end": 20.0,
                            "split_aspect": 1.5, "sectors": sectors},
-               "method": {"name": name, **extra}, "run": {"snapshots": 11}}
+               "method": {"name": name, **extra, **PAPER_GRADIENT}, **PAPER_KERNEL, "run": {"snapshots": 11}}
         runs[sectors] = framework.run(cfg, progress=False)
         assert runs[sectors].attrs["status"] == "completed", runs[sectors].attrs["message"]
     return runs
@@ -702,7 +708,8 @@ def test_an_axisymmetric_sector_follows_the_symmetric_full_disc_to_t_300(shocked
 
     cfg = {"problem": {"name": "black-hole", "preset": "fast", "initial": "shocked", "t_end": 300.0,
                        "split_aspect": 1.5, "sectors": 64},
-           "method": {"name": "gsph-pairwise", "limiter": "minmod"}, "run": {"snapshots": 31}}
+           "method": {"name": "gsph-pairwise", "limiter": "minmod", **PAPER_GRADIENT}, **PAPER_KERNEL,
+           "run": {"snapshots": 31}}
     sector, disc = framework.run(cfg, progress=False), shocked_runs[1.5]
     assert sector.attrs["status"] == "completed", sector.attrs["message"]
     assert sector.attrs["steps"] == disc.attrs["steps"]

@@ -46,7 +46,7 @@ def test_output_schema(sod_run):
     assert cfg["problem"]["preset"] == "paper" and cfg["problem"]["n_particles"] == 800
     assert cfg["method"] == {"name": "av-sph", "eta": 1.2, "density": "summation", "reorder_every": 0,
                              "alpha": 1.0, "beta": 2.0, "epsilon": 0.01, "energy": "paper",
-                             "gradient": "linear-exact"}
+                             "gradient": "kernel"}
     assert cfg["integrator"] == {"name": "euler"}  # the paper's, as problems/sod.toml says
     assert cfg["run"]["t_end"] == pytest.approx(T)
     assert ds.attrs["method"] == "av-sph" and "Monaghan" in ds.attrs["method_description"]

@@ -263,9 +263,6 @@ class GSPHPairwise(GSPHMethod):
     #: second order in time for a second-order method; on Sod it matches Euler's error at
     #: equal cost (cfl 0.6 against 0.3), and gravity sources need it (docs/theory.md)
     default_integrator = "predictor-corrector"
-    #: with the linearly exact gradient: the lattice density bias of the cubic spline at its
-    #: eta (0.18 % in 1D) does not fall with N; the quintic's is < 1e-4 (docs/discretisation.md)
-    default_kernel = "quintic-spline"
 
     def constants(self):
         return {"LIMITER": LIMITERS[self.params.limiter]}
