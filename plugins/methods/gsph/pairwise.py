@@ -51,6 +51,7 @@ from plugins.methods._common import (
     GradientParams,
     corrected,
     correction_matrices,
+    invert,
     min_or_nan,
     row_dot,
     separation,
@@ -64,9 +65,10 @@ RHO, P, V = 0, 1, 2
 DET_MIN = 1e-2
 
 
-def pairwise_gradients(x, v, m, rho, p, h, offsets, indices, box, grad):
+def pairwise_gradients(x, v, m, rho, p, h, offsets, indices, box, grad, corr, linear_exact):
     """Linearly exact SPH gradients of rho, p and v (every particle, the fixed ones too:
-    they are the right states of their neighbours): grad[i, f, :] = E_i^-1 sum_k (...)."""
+    they are the right states of their neighbours): grad[i, f, :] = E_i^-1 sum_k (...);
+    with ``linear_exact`` also corr[i] = E_i^-1 (as :func:`correction_matrices`, same loop)."""
     n, d = x.shape
     for i in numba.prange(n):
         e00 = e01 = e02 = e10 = e11 = e12 = e20 = e21 = e22 = 0.0
@@ -95,6 +97,13 @@ def pairwise_gradients(x, v, m, rho, p, h, offsets, indices, box, grad):
             for a in range(d):
                 add_difference(grad, i, V + a, v[k, a] - v[i, a], g0, g1, g2)
         solve_transposed(grad, i, d, e00, e01, e02, e10, e11, e12, e20, e21, e22)
+        if linear_exact:
+            corr[i, 0, 0] = e00
+            if d > 1:
+                corr[i, 0, 1], corr[i, 1, 0], corr[i, 1, 1] = e01, e10, e11
+            if d > 2:
+                corr[i, 0, 2], corr[i, 1, 2], corr[i, 2, 0], corr[i, 2, 1], corr[i, 2, 2] = e02, e12, e20, e21, e22
+            invert(corr, i, d)
 
 
 @numba.njit(cache=True, inline="always")
@@ -271,10 +280,14 @@ class GSPHPairwise(GSPHMethod):
         f, nb, prm = state.fields, self.neighbours, self.params
         n, d = len(state), self.dimension
         grad = self.work("grad", (n, V + d, d))
-        if prm.order == 2:
+        linear_exact = prm.gradient == "linear-exact"
+        if prm.order == 2:  # its loop builds E_i anyway: the correction matrices come with it
+            corr = self.work("corr", (n if linear_exact else 1, d, d))
             self.jit.pairwise_gradients(f["position"], f["velocity"], f["mass"], f["density"], f["pressure"],
-                                        f["smoothing_length"], nb.offsets, nb.indices, self.box, grad)
-        corr, linear_exact = self.correction(state)
+                                        f["smoothing_length"], nb.offsets, nb.indices, self.box, grad, corr,
+                                        linear_exact)
+        else:
+            corr, linear_exact = self.correction(state)
         return self.jit.pairwise_rates(
             *self.loop_arguments(state), self.gamma, grad, corr, prm.order == 2, linear_exact,
             prm.density == "continuity",

@@ -47,7 +47,8 @@ def test_gradients_are_exact_for_linear_fields(dimension):
     nb, f = method.neighbours, state.fields
     grad = np.zeros((len(state), 2 + dimension, dimension))
     method.jit.pairwise_gradients(x, f["velocity"], f["mass"], f["density"], f["pressure"],
-                                  f["smoothing_length"], nb.offsets, nb.indices, method.box, grad)
+                                  f["smoothing_length"], nb.offsets, nb.indices, method.box, grad,
+                                  np.zeros((1, dimension, dimension)), False)
     assert interior.sum() > 0
     assert np.allclose(grad[interior, 0], slope, atol=1e-12)
     assert np.allclose(grad[interior, 1], -0.5 * slope, atol=1e-12)
