@@ -8,8 +8,11 @@ config (every default filled in) is what a run stores in its output.
 
 from __future__ import annotations
 
+import difflib
 import json
 import tomllib
+import typing
+import warnings
 from pathlib import Path
 from typing import Any, Literal
 
@@ -21,10 +24,17 @@ from framework.registry import UnknownComponentError, get_component
 #: component used when a config names none (kernel and integrator: the method's
 #: ``default_kernel`` and ``default_integrator``)
 DEFAULTS = {"method": "gsph-method2", "riemann": "hllc"}
+COMPONENTS = ("problem", "method", "riemann", "kernel", "integrator")
+#: invalid fields listed by :func:`describe_validation_error` before "(+N more)"
+MAX_LISTED = 8
 
 
 class ConfigError(ValueError):
     """A config that cannot be read or validated; the message is one line."""
+
+
+class ConfigWarning(UserWarning):
+    """A config was adjusted, e.g. parameters dropped when an override switched a component."""
 
 
 class RunSection(NumbersOnly):
@@ -34,7 +44,8 @@ class RunSection(NumbersOnly):
     cfl: float = Field(0.3, gt=0, le=1, description="Courant factor a of (19), (34), (42)")
     dt: float | None = Field(None, gt=0, description="fixed time step; overrides cfl")
     snapshots: int | list[float] = Field(11, description="count (evenly spaced, 0 and t_end "
-                                         "included) or explicit times")
+                                         "included) or explicit times, strictly increasing in "
+                                         "[0, t_end]; the state at t_end is always stored")
     output: str | None = Field(None, description="netCDF path written by `gsph run`")
     max_steps: int = Field(10_000_000, gt=0, description="stop with status failed beyond this")
     progress: bool | None = Field(None, description="progress bar; default: on a terminal only")
@@ -57,6 +68,8 @@ class RunSection(NumbersOnly):
             raise ValueError("snapshots must be >= 1 (a count) or a list of times")
         if isinstance(v, list) and (not v or any(t < 0 for t in v)):
             raise ValueError("snapshot times must be a non-empty list of times >= 0")
+        if isinstance(v, list) and any(b <= a for a, b in zip(v, v[1:])):
+            raise ValueError("snapshot times must be strictly increasing")
         return v
 
 
@@ -77,7 +90,14 @@ def _component_section(kind: str, value: Any) -> dict:
         cls = get_component(kind, name)
     except UnknownComponentError as exc:
         raise ValueError(str(exc)) from None
-    params = cls.Params.model_validate(value)
+    try:
+        params = cls.Params.model_validate(value)
+    except ValidationError as exc:  # name the valid keys of this component for the unknown ones
+        errors = [{k: v for k, v in e.items() if k not in ("msg", "url")} for e in exc.errors()]
+        for e in errors:
+            if e["type"] == "extra_forbidden":
+                e["ctx"] = {"valid": _keys_at(cls.Params, e["loc"][:-1])}
+        raise ValidationError.from_exception_data(exc.title, errors) from None
     return {"name": name, **params.model_dump(mode="json")}
 
 
@@ -143,8 +163,9 @@ class RunConfig(BaseModel):
         self._resolve_eta(get_component("kernel", self.kernel["name"]), d)
         if self.run.t_end is None:
             self.run.t_end = float(self.instantiate("problem").default_run()["t_end"])
-        if isinstance(self.run.snapshots, list) and max(self.run.snapshots) > self.run.t_end:
-            raise ValueError(f"snapshot time {max(self.run.snapshots)} is after t_end = {self.run.t_end}")
+        if isinstance(self.run.snapshots, list) and self.run.snapshots[-1] > self.run.t_end:
+            raise ValueError(f"run.snapshots: time {self.run.snapshots[-1]:g} is after run.t_end = "
+                             f"{self.run.t_end:g}")
         return self
 
     def _resolve_eta(self, kernel, dimension: int) -> None:
@@ -187,8 +208,88 @@ class RunConfig(BaseModel):
             data = json.loads(json.dumps(source))
         else:
             data = read_toml(source)
+        before = {kind: section_name(data, kind) for kind in COMPONENTS}
         apply_overrides(data, overrides or [])
+        _drop_switched(data, before)
         return cls.model_validate(data)
+
+
+def _drop_switched(data: dict, before: dict[str, str | None]) -> None:
+    """An override that switched a component drops the parameters of the one it replaced
+    (with a :class:`ConfigWarning` naming them); a parameter neither has is kept, so that
+    validation reports it."""
+    switched = {kind: name for kind, name in before.items()
+                if name is not None and section_name(data, kind) != name}
+    if not switched:
+        return
+    known = {kind: _params(kind, name) | _params(kind, section_name(data, kind)) for kind, name in switched.items()}
+    dropped = drop_inapplicable(data, known, riemann="method" in switched)
+    if dropped:
+        change = ", ".join(f"{kind} {name!r} -> {section_name(data, kind)!r}" for kind, name in switched.items())
+        warnings.warn(f"{change}: dropped {', '.join(dropped)} (not taken by the new component)",
+                      ConfigWarning, stacklevel=3)
+
+
+def _params(kind: str, name: str | None) -> set[str]:
+    try:
+        return set(get_component(kind, name).Params.model_fields)
+    except UnknownComponentError:  # reported by validation
+        return set()
+
+
+# -- which keys apply to the components a config names (shared with studies) -------------------
+def section_name(data: dict, section: str) -> str | None:
+    """The component a raw config names for ``section`` (a table's ``name`` or a string),
+    else the default of :data:`DEFAULTS`, else None."""
+    value = data.get(section)
+    if isinstance(value, str):
+        return value
+    if isinstance(value, dict) and value.get("name") is not None:
+        return value["name"]
+    return DEFAULTS.get(section)
+
+
+def uses_riemann(data: dict) -> bool:
+    """Whether the method named in a raw config takes a Riemann solver."""
+    name = section_name(data, "method")
+    try:
+        return "riemann" in get_component("method", name).requires
+    except UnknownComponentError:
+        return True
+
+
+def applies(data: dict, key: str) -> bool:
+    """Does the dotted ``key`` mean something for the components named in ``data``?"""
+    section, param = key.split(".")[0], key.split(".")[1]
+    if section == "riemann" and not uses_riemann(data):
+        return False
+    if section == "run" or param == "name":
+        return True
+    try:
+        cls = get_component(section, section_name(data, section))
+    except UnknownComponentError:
+        return True  # reported by RunConfig validation
+    return param in cls.Params.model_fields
+
+
+def drop_inapplicable(data: dict, known: dict[str, set[str]], riemann: bool = True) -> list[str]:
+    """Remove from a raw config (``riemann``: the [riemann] section where the method uses
+    none, and) the parameters that belong to another component of their section, one
+    listed in ``known[section]``; a parameter no known component has is kept, so that
+    validation reports it as the typo it is. Returns the dotted keys removed."""
+    dropped = []
+    if riemann and not uses_riemann(data) and data.get("riemann") is not None:
+        data.pop("riemann")
+        dropped.append("riemann")
+    for section in COMPONENTS:
+        table = data.get(section)
+        if not isinstance(table, dict):
+            continue
+        for param in [p for p in table if p != "name"]:
+            if param in known.get(section, ()) and not applies(data, f"{section}.{param}"):
+                del table[param]
+                dropped.append(f"{section}.{param}")
+    return dropped
 
 
 def read_toml(path: str | Path) -> dict:
@@ -246,17 +347,47 @@ def apply_overrides(data: dict, overrides: list[str]) -> None:
             raise ConfigError(f"override {item!r}: {exc}") from None
 
 
-def describe_validation_error(exc: ValidationError) -> str:
-    """One line naming the first offending field (and how many more there are)."""
-    errors = exc.errors()
-    first = errors[0]
-    loc = ".".join(str(p) for p in first["loc"]) or "config"
-    msg = first["msg"].removeprefix("Value error, ")
-    if first["type"] == "extra_forbidden":
-        msg = "unknown key"
-    elif first["type"] == "missing":
+def did_you_mean(word: str, valid) -> str:
+    """", did you mean 'x'?" naming the names of ``valid`` closest to ``word`` (difflib), else ""."""
+    close = difflib.get_close_matches(str(word), [str(v) for v in valid], n=3, cutoff=0.6)
+    return f", did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
+
+
+def _keys_at(model: type[BaseModel], path) -> list[str]:
+    """The field names of the (nested) model reached from ``model`` along ``path``; [] where
+    the path leaves the pydantic models (a component section is a plain dict)."""
+    for part in path:
+        info = model.model_fields.get(part) if isinstance(part, str) else None
+        if info is None:
+            return []
+        annotation = info.annotation
+        subs = [a for a in (typing.get_args(annotation) or (annotation,))
+                if isinstance(a, type) and issubclass(a, BaseModel)]
+        if not subs:
+            return []
+        model = subs[0]
+    return list(model.model_fields)
+
+
+def _describe(error: dict, model: type[BaseModel]) -> str:
+    loc = ".".join(str(p) for p in error["loc"])
+    kind, got = error["type"], error.get("input")
+    if kind == "extra_forbidden":
+        valid = (error.get("ctx") or {}).get("valid") or _keys_at(model, error["loc"][:-1])
+        msg = "unknown key" + (did_you_mean(error["loc"][-1], valid) or (f" (valid: {', '.join(valid)})"
+                                                                          if valid else ""))
+    elif kind == "missing":
         msg = "missing required field"
-    more = f" (+{len(errors) - 1} more)" if len(errors) > 1 else ""
-    got = first.get("input")
-    shown = "" if first["type"] in ("missing",) or isinstance(got, dict) else f" (got {got!r})"
-    return f"invalid config: {loc}: {msg}{shown}{more}"
+    else:
+        msg = error["msg"].removeprefix("Value error, ")
+    shown = "" if kind == "missing" or isinstance(got, dict) else f" (got {got!r})"
+    return f"{loc}: {msg}{shown}" if loc else msg
+
+
+def describe_validation_error(exc: ValidationError, model: type[BaseModel] = RunConfig) -> str:
+    """One line naming every offending field (up to :data:`MAX_LISTED`, then how many more);
+    an unknown key comes with the closest valid names of ``model`` or of its component."""
+    errors = exc.errors()
+    listed = "; ".join(_describe(e, model) for e in errors[:MAX_LISTED])
+    more = f" (+{len(errors) - MAX_LISTED} more)" if len(errors) > MAX_LISTED else ""
+    return f"invalid config: {listed}{more}"

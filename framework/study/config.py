@@ -18,19 +18,22 @@ from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError,
 
 from framework.components import NumbersOnly
 from framework.config import (
-    DEFAULTS,
+    COMPONENTS,
     ConfigError,
     RunConfig,
     RunSection,
+    applies,
     apply_overrides,
     describe_validation_error,
+    did_you_mean,
+    drop_inapplicable,
     parse_value,
     read_toml,
+    section_name,
     set_key,
 )
 from framework.registry import UnknownComponentError, get_component
 
-COMPONENTS = ("problem", "method", "riemann", "kernel", "integrator")
 SECTIONS = COMPONENTS + ("run",)
 
 
@@ -153,7 +156,8 @@ class StudyConfig(BaseModel):
         try:
             study = cls.model_validate(data)
         except ValidationError as exc:
-            raise StudyError(describe_validation_error(exc).replace("invalid config", "invalid study", 1)) from None
+            raise StudyError(describe_validation_error(exc, StudyConfig).replace("invalid config", "invalid study",
+                                                                                 1)) from None
         study.variants()
         return study
 
@@ -255,43 +259,9 @@ def _get(data: dict, dotted: str):
     return node
 
 
-def _section_name(data: dict, section: str) -> str | None:
-    value = data.get(section)
-    if isinstance(value, str):
-        return value
-    if isinstance(value, dict):
-        return value.get("name")
-    return None
-
-
-def _uses_riemann(data: dict) -> bool:
-    name = _section_name(data, "method") or DEFAULTS["method"]
-    try:
-        return "riemann" in get_component("method", name).requires
-    except UnknownComponentError:
-        return True
-
-
-def _applies(data: dict, key: str) -> bool:
-    """Does the dotted ``key`` mean something for the components named in ``data``?"""
-    section, param = key.split(".")[0], key.split(".")[1]
-    if section == "riemann" and not _uses_riemann(data):
-        return False
-    if section == "run" or param == "name":
-        return True
-    name = _section_name(data, section)
-    if name is None:
-        name = DEFAULTS.get(section)
-    try:
-        cls = get_component(section, name)
-    except UnknownComponentError:
-        return True  # reported by RunConfig validation
-    return param in cls.Params.model_fields
-
-
 def _study_names(study: StudyConfig) -> dict[str, set[str]]:
     """Per section: the component names that the study uses there."""
-    names = {s: {_section_name(study.base, s) or DEFAULTS.get(s)} - {None} for s in COMPONENTS}
+    names = {s: {section_name(study.base, s)} - {None} for s in COMPONENTS}
     for table in [study.matrix, *study.include]:
         for key, values in table.items():
             section, param = key.split(".")[:2]
@@ -312,21 +282,6 @@ def _known_params(study: StudyConfig) -> dict[str, set[str]]:
             except UnknownComponentError:
                 pass
     return known
-
-
-def _drop_inapplicable(data: dict, known: dict[str, set[str]]) -> None:
-    """Remove [riemann] where the method uses none, and parameters that belong to another
-    component of the same section in this study (a parameter no component has is kept,
-    so that validation reports it as the typo it is)."""
-    if not _uses_riemann(data):
-        data.pop("riemann", None)
-    for section in COMPONENTS:
-        table = data.get(section)
-        if not isinstance(table, dict):
-            continue
-        for param in [p for p in table if p != "name"]:
-            if param in known[section] and not _applies(data, f"{section}.{param}"):
-                del table[param]
 
 
 def _label(values: dict[str, Any]) -> str:
@@ -384,13 +339,13 @@ def _expand(study: StudyConfig) -> list[Variant]:
             invalid.append(f"{_label(assignment)}: key {key!r}: {exc}")
             continue
         if drop:
-            _drop_inapplicable(data, known)
+            drop_inapplicable(data, known)
         for key in assignment:
-            applied[key] |= _applies(data, key)
+            applied[key] |= applies(data, key)
         try:
             cfg = RunConfig.model_validate(data)
         except ValidationError as exc:
-            what = describe_validation_error(exc).removeprefix("invalid config: ").removeprefix("config: ")
+            what = describe_validation_error(exc).removeprefix("invalid config: ")
             invalid.append(f"{_label(assignment)}: {what}")
             continue
         except (ConfigError, ValueError, UnknownComponentError) as exc:
@@ -404,8 +359,10 @@ def _expand(study: StudyConfig) -> list[Variant]:
     if unused and drop:
         key = unused[0]
         section = key.split(".")[0]
+        param = key.split(".")[1]
         raise StudyError(f"invalid study: key {key!r} applies to no variant: no {section} in this study "
-                         f"has a parameter {key.split('.')[1]!r} ({_params_hint(study, section)})")
+                         f"has a parameter {param!r}{did_you_mean(param, known[section])} "
+                         f"({_params_hint(study, section)})")
     if invalid:
         more = f" (+{len(invalid) - 1} more)" if len(invalid) > 1 else ""
         raise StudyError(f"invalid study: {len(invalid)} of {len(assignments)} variants are invalid "
@@ -421,7 +378,7 @@ def _expand(study: StudyConfig) -> list[Variant]:
         resolved = cfg.resolved()
         values = {}
         for k in keys:
-            present = _applies(resolved, k) and (k.split(".")[0] != "riemann" or resolved.get("riemann"))
+            present = applies(resolved, k) and (k.split(".")[0] != "riemann" or resolved.get("riemann"))
             values[k] = _get(resolved, k) if present else None
         variants.append(Variant(len(variants), values, cfg, _label(values)))
     return variants
