@@ -76,6 +76,7 @@ def _load_config(path: str, overrides: list[str]):
 
 
 def _run(args) -> int:
+    from framework.config import ConfigError  # noqa: PLC0415
     from framework.output import SnapshotWriter, check_output_path  # noqa: PLC0415
     from framework.scheduler import Simulation  # noqa: PLC0415
 
@@ -88,7 +89,10 @@ def _run(args) -> int:
         cfg = _load_config(args.config, args.overrides)
         out = args.output or cfg.run.output or str(Path(args.config).with_suffix(".nc"))
         sim = Simulation(cfg, writer=SnapshotWriter(_checked(out, check_output_path)))
-    ds = sim.run(progress=args.progress)
+    try:
+        ds = sim.run(progress=args.progress)
+    except ConfigError as exc:  # e.g. a periodic box too small for the kernel, found at setup
+        raise CLIError(str(exc)) from None
     status = ds.attrs["status"]
     print(f"{status}: {sim.step} steps to t = {sim.t:.6g} in {sim.wall_time:.2f} s -> {out}")
     if status != "completed":

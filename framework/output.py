@@ -121,6 +121,13 @@ def _netcdf_attrs(attrs: dict) -> dict:
     return out
 
 
+def follow_umask(path: str | Path) -> None:
+    """Give ``path`` the mode a new file gets from the umask (``mkstemp`` makes 0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)
+
+
 def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
     """Write atomically: a temporary file beside ``path``, then rename over it."""
     path = Path(path)
@@ -128,6 +135,7 @@ def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
     os.close(fd)
     try:
         ds.to_netcdf(tmp, engine="netcdf4")
+        follow_umask(tmp)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -175,6 +183,7 @@ class SnapshotWriter:
             os.close(fd)
             try:
                 full.to_netcdf(tmp, engine="netcdf4", unlimited_dims=list(self.UNLIMITED), encoding=encoding)
+                follow_umask(tmp)
                 os.replace(tmp, self.path)
             except BaseException:
                 Path(tmp).unlink(missing_ok=True)

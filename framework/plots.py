@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from framework import study as st
+from framework.output import follow_umask
 
 MARKERS = {"av-sph": "o", "gsph-method1": "s", "gsph-method2": "^"}
 _OTHER_MARKERS = ("D", "v", "P", "X", "<", ">", "h")
@@ -216,9 +217,7 @@ def save_report(ds, path: str | Path, **options) -> Path:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=110, format=(path.suffix.lstrip(".") or "png"))
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a figure is for sharing
+        follow_umask(tmp)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -26,7 +26,7 @@ import numpy as np
 
 from framework import metrics
 from framework.components import Problem
-from framework.config import RunConfig
+from framework.config import ConfigError, RunConfig
 from framework.output import SNAPSHOT_FIELDS, build_dataset, package_versions
 
 
@@ -38,6 +38,11 @@ class NumericalInstabilityError(RuntimeError):
         why = f" ({reason})" if reason else ""
         super().__init__(f"numerical instability at step {step}, t = {t:.6g}: particle {particle} "
                          f"has {field} = {value:.6g}{why}")
+
+
+class GeometryError(ConfigError):
+    """The problem's periodic box is too small for the kernel support; found at setup,
+    before anything is written, and naming the parameters that would fix it."""
 
 
 @numba.njit(cache=True)
@@ -126,14 +131,17 @@ class Simulation:
         snaps = cfg.run.snapshots
         if isinstance(snaps, int):
             times = np.linspace(0.0, self.t_end, snaps) if snaps > 1 else np.array([self.t_end])
-        else:
-            times = np.array(sorted(snaps))
+        else:  # validated: increasing, within [0, t_end]; the final state is always stored
+            times = np.array(snaps, float)
+            if times[-1] < self.t_end * (1 - 1e-12):
+                times = np.append(times, self.t_end)
         self.snapshot_times = times
         self.snapshots: list[dict] = []
         names = _DIAGNOSTICS + (("n_floored",) if cfg.run.on_instability == "floor" else ())
         self.diagnostics: dict[str, list] = {k: [] for k in names}
         self.t, self.step = 0.0, 0
         self.status, self.message = "running", ""
+        self.failed_snapshot = False  # the last snapshot holds the state a failure was found in
         self.writer = writer
         self.state = None
         self.wall_time = self.startup_time = self.loop_time = 0.0
@@ -160,7 +168,7 @@ class Simulation:
         if ds.attrs.get("status") == "completed" and not overrides:
             raise ValueError(f"{path} holds a completed run; nothing to resume")
         sim = cls(RunConfig.load(json.loads(ds.attrs["config"]), overrides), writer=writer)
-        for k in range(ds.sizes["time"]):
+        for k in range(ds.sizes["time"] - int(ds.attrs.get("failed_snapshot", 0))):
             snap = ds.isel(time=k)
             present = np.isfinite(snap["density"].values)
             ids = ds["particle"].values[present]
@@ -193,7 +201,11 @@ class Simulation:
         self.state = resumed if resumed is not None else self.problem.initial_particles()
         self.method.bind(self.dimension, self.kernel, self.riemann, self.problem.gamma)
         self.method.set_box(self.problem.periodic_box())
-        self.method.initialise(self.state, resumed=resumed is not None)
+        try:
+            self.method.initialise(self.state, resumed=resumed is not None)
+        except ValueError:
+            self._check_geometry()
+            raise
         self.state.require_rates(self.method.evolved)
         bounds = self.problem.domain_bounds()
         periodic = self.problem.periodic_box() > 0
@@ -205,6 +217,26 @@ class Simulation:
         if getattr(self.method.params, "reorder_every", 0) and not self._reorderable:
             warnings.warn(f"method.reorder_every is ignored: problem {self.problem.name!r} adds or removes "
                           "particles", stacklevel=2)
+
+    def _check_geometry(self) -> None:
+        """Raise :class:`GeometryError` when the kernel support of the widest particle,
+        support * h_max, is more than half the period along a periodic axis."""
+        box = np.asarray(self.problem.periodic_box(), float)
+        h = self.state.fields.get("smoothing_length")
+        if h is None or not h.size:
+            return
+        reach = self.kernel.support * float(np.max(h))
+        axes = [k for k in range(box.size) if 0 < box[k] < 2 * reach]
+        if not axes:
+            return
+        axis = axes[0]
+        fixes = [f"raise problem.{name} (now {value})" for name, value in _box_parameters(self.problem, axis)]
+        if "eta" in self.method.params.model_fields:
+            fixes.append(f"lower method.eta (now {self.method.params.eta:g})")
+        fixes.append(f"use a kernel of smaller support than kernel.name = {self.kernel.name!r}")
+        raise GeometryError(f"problem {self.problem.name!r}: the kernel support {self.kernel.support:g} h_max "
+                            f"= {reach:.3g} exceeds half the periodic box along axis {axis} "
+                            f"({box[axis] / 2:.3g}): {', or '.join(fixes)}")
 
     def _reorder(self) -> None:
         """At a step boundary: store the particles in cell order if the method says it is due."""
@@ -255,6 +287,9 @@ class Simulation:
             self.status = "completed"
         except NumericalInstabilityError as exc:
             self.status, self.message = "failed", str(exc)
+            self._failure_snapshot()
+        except ConfigError:  # bad input found at setup: nothing is written
+            raise
         except KeyboardInterrupt:
             self.status, self.message = "interrupted", f"interrupted at step {self.step}, t = {self.t:.6g}"
         except (RuntimeError, ValueError, FloatingPointError, ZeroDivisionError) as exc:
@@ -306,15 +341,20 @@ class Simulation:
         if self.t + dt * (1 + 1e-9) >= target:
             dt = target - self.t
         self.hook.gsph_before_step(simulation=self)
-        self.integrator.advance(self.state, dt, self.method.evolved, self._stage)
-        self.t = target if self.t + dt >= target else self.t + dt
-        self.step += 1
-        self._reorder()
-        self.method.refresh(self.state)
-        if self.problem.after_step(self.state, self.t):
-            self.state.require_rates(self.method.evolved)
+        t_new, step_new = (target if self.t + dt >= target else self.t + dt), self.step + 1
+        try:
+            self.integrator.advance(self.state, dt, self.method.evolved, self._stage)
+            self.t, self.step = t_new, step_new
+            self._reorder()
             self.method.refresh(self.state)
-        n_floored = self._guard()
+            if self.problem.after_step(self.state, self.t):
+                self.state.require_rates(self.method.evolved)
+                self.method.refresh(self.state)
+            n_floored = self._guard()
+        except NumericalInstabilityError:  # the failing step is recorded; its state becomes the last snapshot
+            self.t, self.step = t_new, step_new
+            self._record(dt, 0)
+            raise
         self._record(dt, n_floored)
         if self._interrupted():  # Ctrl-C takes effect here, between consistent steps
             raise KeyboardInterrupt
@@ -327,6 +367,15 @@ class Simulation:
             self._snapshot()
             next_snap += 1
         return next_snap
+
+    def _failure_snapshot(self) -> None:
+        """After a numerical instability: the state it was found in as the last snapshot
+        (at the end of the failing step; an intermediate stage's state is labelled so too),
+        unless the last snapshot already holds it."""
+        if self.snapshots and self.snapshots[-1]["step"] == self.step:
+            return
+        self._snapshot()
+        self.failed_snapshot = True
 
     def _finish(self, wall0: float):
         """Release the method's buffers, set the timings, write the output; the Dataset."""
@@ -440,7 +489,7 @@ class Simulation:
         attrs = {"title": f"gsph run: {self.problem.name} with {self.method.name}",
                  "status": self.status, "message": self.message,
                  "config": cfg.to_json(), "created": datetime.now(UTC).isoformat(),
-                 "steps": self.step, "final_time": self.t,
+                 "steps": self.step, "final_time": self.t, "failed_snapshot": self.failed_snapshot,
                  "wall_time": self.wall_time, "startup_time": self.startup_time, "loop_time": self.loop_time,
                  "numba_threads": numba.get_num_threads()}
         for kind in ("problem", "method", "riemann", "kernel", "integrator"):
@@ -462,6 +511,30 @@ class Simulation:
         if self.snapshots:
             ds.attrs.update(metrics.run_errors(ds, self.problem))
         return ds
+
+
+def _box_parameters(problem: Problem, axis: int) -> list[tuple[str, int]]:
+    """The integer parameters of ``problem`` whose doubling widens its periodic box along
+    ``axis`` relative to the particle spacing (m / rho)^(1/d) (e.g. sod-2d's ``rows``), with
+    their values: what a too small box asks to raise."""
+
+    def ratio(p: Problem) -> float:
+        state = p.initial_particles()
+        free = ~state.fixed
+        spacing = (state.mass[free] / state.density[free]) ** (1.0 / p.dimension)
+        return float(np.max(spacing)) / float(np.asarray(p.periodic_box(), float)[axis])
+
+    base, found = ratio(problem), []
+    for name, value in problem.params.model_dump().items():
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            continue
+        try:
+            doubled = type(problem)({**problem.params.model_dump(), name: 2 * value})
+            if doubled.dimension == problem.dimension and ratio(doubled) < 0.9 * base:
+                found.append((name, value))
+        except (ValueError, TypeError, ZeroDivisionError, IndexError):
+            continue
+    return found
 
 
 @contextlib.contextmanager
