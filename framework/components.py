@@ -85,8 +85,10 @@ class Component:
     def __init__(self, params: BaseModel | dict | None = None):
         if params is None:
             params = self.Params()
-        elif isinstance(params, dict):
-            params = self.Params(**params)
+        elif isinstance(params, dict):  # a config section: its ``name`` (this component's) is no parameter
+            if params.get("name", self.name) != self.name:
+                raise ValueError(f"{type(self).__name__} is {self.kind} {self.name!r}, not {params['name']!r}")
+            params = self.Params(**{k: v for k, v in params.items() if k != "name"})
         self.params = params
 
     def __repr__(self) -> str:

@@ -107,6 +107,24 @@ def build_dataset(dimension: int, snapshots: list[dict], diagnostics: dict[str, 
     return xr.Dataset(data_vars, coords=coords, attrs=_netcdf_attrs(attrs or {}))
 
 
+def exact_solution(ds: xr.Dataset, t: float | None = None, positions: np.ndarray | None = None
+                   ) -> dict[str, np.ndarray] | None:
+    """The exact density, velocity (along x) and pressure of a run's output, or None where
+    its problem has none: the problem is rebuilt from the stored ``config`` attribute and
+    evaluated at time ``t`` (default: the last snapshot) at ``positions`` (n, d) (default:
+    the fluid particles of the snapshot nearest ``t``)."""
+    from framework.config import RunConfig  # noqa: PLC0415
+
+    problem = RunConfig.load(json.loads(ds.attrs["config"])).instantiate("problem")
+    times = ds["time"].values
+    t = float(times[-1]) if t is None else float(t)
+    if positions is None:
+        snap = ds.isel(time=int(np.argmin(np.abs(times - t))))
+        keep = ~ds["boundary"].values.astype(bool) & np.isfinite(snap["density"].values)
+        positions = snap["position"].values[keep]
+    return problem.exact(t, np.asarray(positions, float).reshape(-1, problem.dimension))
+
+
 def _netcdf_attrs(attrs: dict) -> dict:
     """netCDF attributes must be str or numbers: dicts become JSON, None becomes ''."""
     out = {}

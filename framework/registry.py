@@ -3,8 +3,9 @@
 Like pytest, gsph's own components are plugins: every public module (or package
 ``__init__``) under ``plugins/`` and ``problems/`` whose source defines a ``@hookimpl``
 is one, registered under its module name. Third-party plugins come from the entry-point
-group ``gsph`` unless ``GSPH_DISABLE_PLUGIN_AUTOLOAD=1``. A plugin that fails to import
-or to register is a warning naming it, never a crash.
+group ``gsph`` unless ``GSPH_DISABLE_PLUGIN_AUTOLOAD=1``; one module may back several
+entry points (one per component) and is registered once. A plugin that fails to import or
+to register is a one-line warning naming it, never a crash.
 """
 
 from __future__ import annotations
@@ -129,15 +130,16 @@ def plugin_manager() -> tuple[pluggy.PluginManager, dict[str, str]]:
     labels = {}
     builtins = builtin_plugins()
     for module in builtins:
-        _register(pm, module, lambda module=module: importlib.import_module(module), module)
+        _register(pm, module, lambda module=module: importlib.import_module(module), f"module {module!r}")
         labels[module] = module
     if os.environ.get("GSPH_DISABLE_PLUGIN_AUTOLOAD", "") not in ("1", "true", "yes"):
         for ep in entry_points(group=ENTRY_POINT_GROUP):
             if ep.value in builtins or pm.get_plugin(ep.name) is not None or pm.is_blocked(ep.name):
                 continue
-            _register(pm, ep.name, ep.load, ep.value)
             dist = getattr(ep, "dist", None)
-            labels[ep.name] = f"{dist.name if dist else ep.name} ({ep.value})"
+            label = f"{dist.name if dist else ep.name} ({ep.value})"
+            if _register(pm, ep.name, ep.load, f"entry point {ep.name!r} of {label}"):
+                labels[ep.name] = label
     pm.check_pending()
     return pm, labels
 
@@ -181,12 +183,26 @@ def _defines_hookimpl(path: str) -> bool:
 _HOOKIMPL = re.compile(r"^[ \t]*@(?:\w+\.)*hookimpl\b", re.MULTILINE)
 
 
-def _register(pm: pluggy.PluginManager, name: str, load, where: str) -> None:
+def _register(pm: pluggy.PluginManager, name: str, load, where: str) -> bool:
+    """Load and register one plugin; False if it is already registered (under another entry
+    point) or failed, which is one :class:`PluginWarning` line."""
     try:
-        pm.register(load(), name=name)
+        plugin = load()
+        if pm.is_registered(plugin):
+            return False
+        pm.register(plugin, name=name)
+        return True
     except Exception as exc:  # noqa: BLE001 - a broken plugin must not break the others
-        warnings.warn(f"gsph plugin {name!r} ({where}) failed to load: {type(exc).__name__}: {exc}",
+        warnings.warn(f"gsph plugin {where} failed to load: {type(exc).__name__}: {_first_line(exc)}",
                       PluginWarning, stacklevel=3)
+        return False
+
+
+def _first_line(exc: Exception, limit: int = 200) -> str:
+    """An exception's message cut to its first line and ``limit`` characters (pluggy's
+    messages carry the plugin manager's repr)."""
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 @functools.cache
@@ -210,8 +226,8 @@ def get_registry() -> Registry:
         try:
             impl.function(registry=registry)
         except Exception as exc:  # noqa: BLE001 - a plugin whose registration fails must not break the others
-            warnings.warn(f"gsph plugin {impl.plugin_name!r} failed to register: "
-                          f"{type(exc).__name__}: {exc}", PluginWarning, stacklevel=2)
+            warnings.warn(f"gsph plugin {registry._plugin!r} failed to register: "
+                          f"{type(exc).__name__}: {_first_line(exc)}", PluginWarning, stacklevel=2)
     registry._origin, registry._plugin = BUILTIN_ORIGIN, ""
     return registry
 

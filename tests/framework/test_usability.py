@@ -1,0 +1,206 @@
+"""Everyday use: switching components with --set, helpful config errors, geometry checked
+before anything is written, snapshot times, failing states kept, file modes, plugin
+warnings, report headers and `gsph plot` of a single run."""
+
+import json
+import os
+import stat
+import warnings
+
+import numpy as np
+import pytest
+import xarray as xr
+from pydantic import ValidationError
+
+from framework.config import ConfigWarning, RunConfig, describe_validation_error
+from framework.hookspecs import hookimpl
+from framework.output import SnapshotWriter, exact_solution, write_netcdf
+from framework.registry import get_plugin_manager
+from framework.scheduler import Simulation
+from tests.conftest import ROOT
+
+SOD = str(ROOT / "problems" / "sod.toml")
+TINY = ["--set", "problem.preset=standard", "--set", "problem.n_particles=60", "--set", "run.snapshots=2"]
+
+
+def load(path):
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        return ds.load()
+
+
+# -- 1. --set <kind>.name=... drops the parameters of the replaced component ---------------------
+def test_switching_the_method_with_set_drops_its_parameters_with_one_notice(tmp_path, gsph):
+    out = tmp_path / "m2.nc"
+    res = gsph("run", SOD, "--set", "method.name=gsph-method2", "--set", "riemann.name=exact", *TINY,
+               "-o", str(out))
+    assert res.returncode == 0, res.stderr
+    notice = res.stderr.strip().splitlines()
+    assert len(notice) == 1 and "method.alpha" in notice[0] and "method.beta" in notice[0], res.stderr
+    ds = load(out)
+    assert ds.attrs["method"] == "gsph-method2" and ds.attrs["riemann"] == "exact"
+
+
+def test_switching_back_to_a_method_without_solver_drops_the_riemann_section():
+    base = {"problem": {"name": "sod"}, "method": {"name": "gsph-method2", "axes": "eigen"},
+            "riemann": {"name": "exact"}}
+    with pytest.warns(ConfigWarning, match=r"dropped riemann, method\.axes"):
+        cfg = RunConfig.load(base, ["method.name=av-sph"])
+    assert cfg.riemann is None and "axes" not in cfg.method
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ConfigWarning)  # nothing to drop, nothing said
+        RunConfig.load(base, ["riemann.name=hllc"])
+
+
+def test_every_invalid_key_is_listed_in_the_one_line():
+    with pytest.raises(ValidationError) as err:
+        RunConfig.load(SOD, ["method.gamma=2", "problem.n_particle=3", "run.cfl=3", "kernel.foo=1"])
+    line = describe_validation_error(err.value)
+    assert "\n" not in line and "more)" not in line, line
+    for key in ("method.gamma", "problem.n_particle", "run.cfl", "kernel.foo"):
+        assert key in line, line
+
+
+# -- 2. unknown keys suggest the closest valid names ---------------------------------------------
+@pytest.mark.parametrize("override, suggestion", [
+    ("problem.n_particle=3", "did you mean 'n_particles'?"),
+    ("run.cfll=0.2", "did you mean 'cfl'?"),
+    ("method.alpah=2", "did you mean 'alpha'?"),
+    ("problem.left.densty=1", "did you mean 'density'?"),
+])
+def test_unknown_key_suggests_the_closest_names(override, suggestion):
+    with pytest.raises(ValidationError) as err:
+        RunConfig.load(SOD, [override])
+    assert suggestion in describe_validation_error(err.value)
+
+
+def test_the_study_error_suggests_with_the_same_function():
+    from framework.study import StudyConfig, StudyError
+
+    study = {"base": {"problem": {"name": "sod", "n_particles": 50}},
+             "matrix": {"method": ["av-sph", "gsph-method2"], "method.axis": ["eigen"]}}
+    with pytest.raises(StudyError, match="did you mean 'axes'"):
+        StudyConfig.load(study)
+    with pytest.raises(StudyError, match="study.gird: unknown key, did you mean 'grid'"):
+        StudyConfig.load({**study, "matrix": {}, "study": {"gird": 3}})
+
+
+# -- 3. a periodic box too small for the kernel: exit 2 before anything is written ---------------
+def test_too_small_periodic_box_names_the_parameter_and_writes_nothing(tmp_path, gsph):
+    out = tmp_path / "box.nc"
+    out.write_bytes(b"precious")
+    res = gsph("run", SOD, "--set", "problem.name=sod-2d", "--set", "problem.rows=2", *TINY, "-o", str(out))
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "problem.rows" in lines[-1] and "Traceback" not in res.stderr, res.stderr
+    assert out.read_bytes() == b"precious" and sorted(p.name for p in tmp_path.iterdir()) == ["box.nc"]
+
+
+# -- 4. snapshot times ----------------------------------------------------------------------------
+@pytest.mark.parametrize("times, words", [("[0.0, 3.0, 1.0]", "strictly increasing"),
+                                          ("[0.0, 0.1, 0.1]", "strictly increasing"),
+                                          ("[0.0, 7.0]", "after run.t_end"),
+                                          ("[-1.0, 0.1]", ">= 0")])
+def test_unsorted_or_out_of_range_snapshot_times_exit_2(times, words, tmp_path, gsph):
+    res = gsph("run", SOD, *TINY, "--set", f"run.snapshots={times}", "-o", str(tmp_path / "x.nc"))
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(lines) == 1, res.stderr
+    assert "run.snapshots" in lines[0] and words in lines[0], lines[0]
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_time_list_ending_before_t_end_still_stores_the_final_state():
+    ds = Simulation({"problem": {"name": "sod", "n_particles": 60}, "method": "av-sph",
+                     "run": {"t_end": 0.02, "snapshots": [0.0, 0.01]}}).run()
+    assert ds.attrs["status"] == "completed"
+    assert list(ds["time"].values) == [0.0, 0.01, 0.02] and ds.attrs["final_time"] == 0.02
+
+
+# -- 5. an instability keeps the failing state and every step's diagnostics ----------------------
+def test_instability_keeps_the_failing_state_and_complete_diagnostics(tmp_path):
+    cfg = {"problem": {"name": "sod", "preset": "standard", "n_particles": 100}, "method": "av-sph",
+           "run": {"snapshots": 3}}
+    out = tmp_path / "bad.nc"
+
+    class Poison:
+        @hookimpl
+        def gsph_after_step(self, simulation):
+            if simulation.step == 12:
+                simulation.state.fields["total_energy"][50] = -50.0
+                simulation.method.refresh(simulation.state)
+
+    plugin = Poison()
+    get_plugin_manager().register(plugin)
+    try:
+        mem = Simulation(cfg, writer=SnapshotWriter(out)).run()
+    finally:
+        get_plugin_manager().unregister(plugin)
+    disk = load(out)
+    assert disk.attrs["status"] == "failed" and "step 13" in disk.attrs["message"]
+    assert disk.attrs["failed_snapshot"] == 1 and disk.sizes["time"] == 2
+    assert disk.attrs["steps"] == disk.sizes["step"] == int(disk["snapshot_step"].values[-1]) == 13
+    assert float(disk["time"].values[-1]) == disk.attrs["final_time"] == float(disk["step_time"].values[-1])
+    assert disk.sizes == mem.sizes
+    resumed = Simulation.resume(out)  # from the last regular snapshot, not the failing state
+    assert resumed.step == 0 and len(resumed.snapshots) == 1
+
+
+# -- 6. output files follow the umask --------------------------------------------------------------
+def test_output_files_follow_the_umask(tmp_path):
+    old = os.umask(0o022)
+    try:
+        run_file, plain = tmp_path / "run.nc", tmp_path / "plain.nc"
+        ds = Simulation({"problem": {"name": "sod", "n_particles": 40}, "method": "av-sph",
+                         "run": {"t_end": 0.01, "snapshots": 2}}, writer=SnapshotWriter(run_file)).run()
+        write_netcdf(ds, plain)
+    finally:
+        os.umask(old)
+    for path in (run_file, plain):
+        assert stat.S_IMODE(path.stat().st_mode) == 0o644, path
+
+
+# -- 7. one module behind several entry points; a broken plugin is one line ----------------------
+LUCY_AND_RUSANOV = '''
+from framework.hookspecs import hookimpl
+from plugins.kernels.cubic_spline import CubicSpline
+from plugins.riemann.hll import HLL
+
+class Lucy(CubicSpline):
+    name = "throwaway-lucy"
+    description = "Throwaway kernel"
+
+class Rusanov(HLL):
+    name = "throwaway-rusanov"
+    description = "Throwaway solver"
+
+@hookimpl
+def gsph_register(registry):
+    registry.add_kernel(Lucy)
+    registry.add_riemann_solver(Rusanov)
+'''
+
+
+def _distribution(tmp_path, name, module, body, entry_points):
+    (tmp_path / f"{module}.py").write_text(body)
+    info = tmp_path / f"{module}-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[gsph]\n" + "".join(f"{ep} = {module}\n" for ep in entry_points))
+
+
+def test_one_module_may_back_several_entry_points(tmp_path, gsph):
+    _distribution(tmp_path, "throwaway-multi", "throwaway_multi", LUCY_AND_RUSANOV,
+                  ["riemann.rusanov", "kernel.lucy"])
+    res = gsph("list", env={"PYTHONPATH": f"{tmp_path}:{ROOT}"})
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    assert "throwaway-lucy" in res.stdout and "throwaway-rusanov" in res.stdout
+
+
+def test_a_broken_plugin_is_one_short_line(tmp_path, gsph):
+    _distribution(tmp_path, "throwaway-broken", "throwaway_broken", "raise RuntimeError('no licence\\nmore')\n",
+                  ["kernel.broken"])
+    res = gsph("list", env={"PYTHONPATH": f"{tmp_path}:{ROOT}"})
+    assert res.returncode == 0, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and len(lines[0]) < 300, res.stderr
+    for part in ("'kernel.broken'", "throwaway-broken", "RuntimeError", "no licence"):
+        assert part in lines[0], lines[0]
