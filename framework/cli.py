@@ -178,10 +178,17 @@ def _add_study_commands(sub) -> None:
     r.add_argument("--png", metavar="PATH", help="draw the figure (error vs cost, profiles, shock zoom) to PATH")
     r.add_argument("--markdown", action="store_true", help="print the table as Markdown")
     _add_figure_options(r)
-    g = sub.add_parser("plot", help="draw a study's figure (error vs cost, profiles, shock zoom)")
-    g.add_argument("results", help="study output written by `gsph compare` (netCDF)")
+    g = sub.add_parser("plot", help="draw a study's figure (error vs cost, profiles, shock zoom), or one "
+                       "snapshot of a run (profile against the exact solution, 2D map, radial profile)")
+    g.add_argument("results", help="study output written by `gsph compare`, or run output written by "
+                   "`gsph run` (netCDF)")
     g.add_argument("-o", "--output", metavar="PATH", help="figure path (default: RESULTS.png)")
-    _add_figure_options(g)
+    g.add_argument("--field", help="study: field of the error axis (density, velocity, pressure; default: "
+                   "density); run: any per-particle variable, or rho, v, p, e, u, h (default: density)")
+    g.add_argument("--time", type=float, metavar="T", help="run: the snapshot nearest T (default: the last)")
+    g.add_argument("--norm", choices=("L1", "L2", "Linf"), default="L1", help="study: error norm (default: L1)")
+    g.add_argument("--plain", action="store_true",
+                   help="study: per-particle means instead of volume-weighted (integral) errors")
 
 
 def _check_plotting(png: str | None) -> None:
@@ -262,11 +269,48 @@ def _report(args) -> int:
 
 
 def _plot(args) -> int:
+    from framework.plots import FIELD_ALIASES, save_run_plot  # noqa: PLC0415
+    from framework.study import FIELDS  # noqa: PLC0415
+
     png = args.output or str(Path(args.results).with_suffix(".png"))
     _check_plotting(png)
-    ds = _load_study_output(args.results)
-    _figure(ds, png, args)
+    ds = _load_plot_input(args.results)
+    field = FIELD_ALIASES.get(args.field, args.field) or "density"
+    if "variant" in ds.dims:
+        if field not in FIELDS:
+            raise CLIError(f"gsph plot: a study's --field is one of {', '.join(FIELDS)}, got {args.field!r}")
+        args.field = field
+        _figure(ds, png, args)
+        return 0
+    try:
+        save_run_plot(ds, png, field=field, time=args.time)
+    except ValueError as exc:
+        raise CLIError(f"gsph plot: {exc}") from None
+    print(f"figure -> {png}")
     return 0
+
+
+def _load_plot_input(path: str):
+    """A study output, else the output of a single run (loaded into memory)."""
+    from framework.config import ConfigError  # noqa: PLC0415
+    from framework.study import load  # noqa: PLC0415
+
+    try:
+        return load(path)
+    except ConfigError as exc:
+        if not Path(path).is_file():
+            raise CLIError(str(exc)) from None
+    import xarray as xr  # noqa: PLC0415
+
+    try:
+        with xr.open_dataset(path, engine="netcdf4") as stored:
+            ds = stored.load()
+    except (OSError, ValueError) as exc:
+        raise CLIError(f"cannot read {path} as netCDF: {exc}") from None
+    if "config" not in ds.attrs or not ds.sizes.get("time"):
+        raise CLIError(f"{path} is neither a study output (`gsph compare`) nor a run output with a snapshot "
+                       "(`gsph run`)")
+    return ds
 
 
 # -- benchmarks: gsph bench ----------------------------------------------------------------------

@@ -1,6 +1,12 @@
-"""Figures of a study Dataset (matplotlib, imported only when a figure is drawn).
+"""Figures of study and run outputs (matplotlib, imported only when a figure is drawn).
 
-:func:`report_figure` draws, in one figure:
+:func:`run_figure` draws one snapshot of a single run: a profile against x with the
+exact solution (1D), a map coloured by the field plus the profile along x against the
+exact solution where there is one (2D), or the field against the radius with the
+problem's analytic curve (problems with radial profiles, a ``radius`` dimension:
+black-hole).
+
+:func:`report_figure` draws, in one figure, for a study:
 
 (a) error against cost, log-log: the chosen error of every completed variant against
     the wall time of its measured run (compilation excluded). One marker shape per
@@ -208,10 +214,89 @@ def _profiles(ds, ax, finest, field: str, window):
         ax.legend(fontsize=7, loc="best")
 
 
+#: short field names accepted for the output variables
+FIELD_ALIASES = {"rho": "density", "v": "velocity", "p": "pressure", "e": "internal_energy",
+                 "u": "specific_total_energy", "h": "smoothing_length"}
+
+
+def particle_fields(ds) -> list[str]:
+    """The per-particle snapshot variables of a run output (what :func:`run_figure` can draw)."""
+    return [name for name, var in ds.data_vars.items() if var.dims[:2] == ("time", "particle")]
+
+
+def run_figure(ds, field: str = "density", time: float | None = None):
+    """One snapshot (the one nearest ``time``, default the last) of a run output; see the
+    module docstring. Vectors are drawn as their x component in 1D, their magnitude otherwise."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: PLC0415
+    from matplotlib.figure import Figure  # noqa: PLC0415
+
+    from framework.output import exact_solution  # noqa: PLC0415
+
+    field = FIELD_ALIASES.get(field, field)
+    if field not in particle_fields(ds):
+        raise ValueError(f"no per-particle field {field!r} in the run; valid: {', '.join(particle_fields(ds))} "
+                         f"(or {', '.join(FIELD_ALIASES)})")
+    times = ds["time"].values
+    k = len(times) - 1 if time is None else int(np.argmin(np.abs(times - time)))
+    snap, t = ds.isel(time=k), float(times[k])
+    keep = ~ds["boundary"].values.astype(bool) & np.isfinite(snap["density"].values)
+    x = snap["position"].values[keep]
+    y = snap[field].values[keep]
+    dimension = x.shape[1]
+    if y.ndim == 2:
+        y = y[:, 0] if dimension == 1 else np.sqrt(np.sum(y**2, axis=1))
+    exact = field in ("density", "velocity", "pressure") and exact_solution(ds, t, x[:1]) is not None
+    radial = "radius" in ds.dims
+    panels = 2 if dimension == 2 and not radial and exact else 1
+    fig = Figure(figsize=(6.5 * panels, 4.8), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, panels, squeeze=False)[0]
+    if radial:
+        r = np.sqrt(np.sum(x**2, axis=1))
+        axes[0].plot(r, y, ".", ms=2, color="C0", label="particles")
+        for name, var in ds.data_vars.items():  # the problem's analytic curve of this field, if any
+            if var.dims == ("analytic_radius",) and field in name:
+                axes[0].plot(ds["analytic_radius"].values, var.values, "k-", lw=1.2, label=name)
+        axes[0].set_xlabel("r")
+    elif dimension == 1 or panels == 2:
+        ax = axes[-1]
+        order = np.argsort(x[:, 0])
+        ax.plot(x[order, 0], y[order], ".-" if dimension == 1 else ".", ms=3, lw=0.7, color="C0",
+                label="particles")
+        if exact:
+            grid = np.linspace(x[:, 0].min(), x[:, 0].max(), 1000)
+            line = exact_solution(ds, t, np.column_stack([grid] + [np.full(grid.size, x[0, a])
+                                                                   for a in range(1, dimension)]))
+            ax.plot(grid, line[field], "k-", lw=1.2, label="exact")
+        ax.set_xlabel("x")
+    if dimension >= 2 and not radial:
+        ax = axes[0]
+        dots = ax.scatter(x[:, 0], x[:, 1], c=y, s=4, cmap="viridis", linewidths=0)
+        fig.colorbar(dots, ax=ax, label=field)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+    for ax in axes:
+        if ax.get_legend_handles_labels()[0]:
+            ax.set_ylabel(field)
+            ax.legend(fontsize=8, loc="best")
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"{ds.attrs.get('title', 'gsph run')}  (t = {t:.4g}, {ds.attrs.get('status', '?')})")
+    return fig
+
+
+def save_run_plot(ds, path: str | Path, **options) -> Path:
+    """Draw :func:`run_figure` and write it atomically (PNG, or any matplotlib format)."""
+    return _save(run_figure(ds, **options), path)
+
+
 def save_report(ds, path: str | Path, **options) -> Path:
     """Draw :func:`report_figure` and write it atomically (PNG, or any matplotlib format)."""
+    return _save(report_figure(ds, **options), path)
+
+
+def _save(fig, path: str | Path) -> Path:
     path = Path(path)
-    fig = report_figure(ds, **options)
     fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.",
                                suffix=path.suffix or ".png")
     os.close(fd)

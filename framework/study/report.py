@@ -23,23 +23,28 @@ def describe(ds, index: int) -> dict[str, Any]:
             "N": cfg["problem"].get("n_particles", int(ds["n_fluid"].values[index]))}
 
 
-def table(ds, norm: str = "L1", weighted: bool = True, fmt: Literal["text", "markdown"] = "text") -> str:
-    """The study as a table: method, solver, N (+ other varied keys), errors, cost, status."""
+def columns(norm: str = "L1", weighted: bool = True) -> list[tuple[str, str, str]]:
+    """The measured columns of :func:`table`: (header, Dataset variable, number format)."""
     suffix = "_weighted" if weighted and norm != "Linf" else ""
+    errors = [(f"{norm} rho", f"{norm}_density{suffix}"), (f"{norm} v", f"{norm}_velocity{suffix}"),
+              (f"{norm} p", f"{norm}_pressure{suffix}"), (f"{norm} rho shock", f"{norm}_density_shock{suffix}")]
+    return ([(header, name, "{:.3e}") for header, name in errors]
+            + [("wall s", "wall_time", "{:.3f}"), ("compile s", "compile_time", "{:.2f}"),
+               ("particle-steps/s", "particle_steps_per_second", "{:.3g}")])
+
+
+def table(ds, norm: str = "L1", weighted: bool = True, fmt: Literal["text", "markdown"] = "text") -> str:
+    """The study as a table: method, solver, N (+ other varied keys), errors, cost, status;
+    a legend names the Dataset variable of each measured column."""
+    measured = columns(norm, weighted)
     extra = [c for c in varied(ds) if c not in ("method_name", "riemann_name", "problem_n_particles")]
-    header = (["method", "solver", "N"] + extra +
-              [f"{norm} rho", f"{norm} v", f"{norm} p", f"{norm} rho shock", "wall s", "compile s",
-               "particle-steps/s", "steps", "status"])
+    header = ["method", "solver", "N"] + extra + [h for h, _, _ in measured] + ["steps", "status"]
     rows = []
     for i in range(ds.sizes["variant"]):
         d = describe(ds, i)
         row = [d["method"], d["solver"], str(d["N"])] + [_cell(ds[c].values[i]) for c in extra]
-        for name in (f"{norm}_density{suffix}", f"{norm}_velocity{suffix}", f"{norm}_pressure{suffix}",
-                     f"{norm}_density_shock{suffix}"):
-            row.append(_num(ds[name].values[i], "{:.3e}"))
-        row += [_num(ds["wall_time"].values[i], "{:.3f}"), _num(ds["compile_time"].values[i], "{:.2f}"),
-                _num(ds["particle_steps_per_second"].values[i], "{:.3g}"), str(int(ds["steps"].values[i])),
-                str(ds["status"].values[i])]
+        row += [_num(ds[name].values[i], spec) for _, name, spec in measured]
+        row += [str(int(ds["steps"].values[i])), str(ds["status"].values[i])]
         rows.append(row)
     if fmt == "markdown":
         lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
@@ -51,10 +56,11 @@ def table(ds, norm: str = "L1", weighted: bool = True, fmt: Literal["text", "mar
     failed = [(i, str(ds["message"].values[i])) for i in range(ds.sizes["variant"])
               if str(ds["status"].values[i]) != "completed"]
     notes = [f"variant {i} ({ds['label'].values[i]}): {msg}" for i, msg in failed]
-    how = "volume-weighted" if suffix else "per-particle" if norm != "Linf" else "max"
+    how = "volume-weighted" if weighted and norm != "Linf" else "per-particle" if norm != "Linf" else "max"
     lines.append("")
     lines.append(f"{norm} errors ({how}) at the final time; wall s = measured run without compilation "
                  f"(compile s = one-step warm-up); executor: {ds.attrs.get('executor', '?')}")
+    lines.append("variables: " + ", ".join(f"{h} = {name}" for h, name, _ in measured))
     lines += notes
     return "\n".join(lines)
 

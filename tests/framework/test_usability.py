@@ -204,3 +204,77 @@ def test_a_broken_plugin_is_one_short_line(tmp_path, gsph):
     assert len(lines) == 1 and len(lines[0]) < 300, res.stderr
     for part in ("'kernel.broken'", "throwaway-broken", "RuntimeError", "no licence"):
         assert part in lines[0], lines[0]
+
+
+# -- 8. the report names the Dataset variable of each column --------------------------------------
+def test_report_legend_maps_every_column_to_its_variable():
+    from framework.study import compare, table
+
+    ds = compare({"study": {"grid": 16}, "base": {"problem": {"name": "sod", "preset": "standard", "n_particles": 40},
+                                                  "method": "av-sph", "run": {"t_end": 0.02, "snapshots": 1}},
+                  "matrix": {"problem.n_particles": [40]}})
+    for norm, weighted in (("L1", True), ("L2", False), ("Linf", True)):
+        text = table(ds, norm=norm, weighted=weighted)
+        legend = next(line for line in text.splitlines() if line.startswith("variables: "))
+        header = text.splitlines()[0]
+        for pair in legend.removeprefix("variables: ").split(", "):
+            column, name = pair.split(" = ")
+            assert column in header and name in ds, pair
+        suffix = "_weighted" if weighted and norm != "Linf" else ""
+        assert f"{norm} v = {norm}_velocity{suffix}" in legend
+        assert f"{ds[f'{norm}_velocity{suffix}'].values[0]:.3e}" in text
+
+
+def test_readme_numbers_name_their_variable():
+    text = (ROOT / "README.md").read_text()
+    assert "L1(v)" not in text and "L1(rho)" not in text
+    assert "`L1_velocity`, the output's per-particle mean" in text and "`L1_density` falls" in text
+
+
+# -- 9. gsph plot of a single run; the exact solution of an output ------------------------------
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("runs")
+    cases = {"sod": {"problem": {"name": "sod", "preset": "standard", "n_particles": 60}, "method": "av-sph",
+                     "run": {"t_end": 0.05, "snapshots": 3}},
+             "sod-2d": {"problem": {"name": "sod-2d", "preset": "standard", "n_particles": 40, "rows": 12},
+                        "method": "av-sph", "run": {"t_end": 0.02, "snapshots": 2}}}
+    paths = {}
+    for name, cfg in cases.items():
+        paths[name] = tmp / f"{name}.nc"
+        assert Simulation(cfg, writer=SnapshotWriter(paths[name])).run().attrs["status"] == "completed"
+    return paths
+
+
+def test_exact_solution_of_an_output_rebuilds_the_problem(runs):
+    from framework.registry import get_component
+
+    ds = load(runs["sod"])
+    cfg = json.loads(ds.attrs["config"])
+    problem = get_component("problem", "sod")(cfg["problem"])  # a config section, name included
+    x = np.linspace(-0.4, 0.4, 9)[:, None]
+    exact = exact_solution(ds, 0.05, x)
+    for field, values in problem.exact(0.05, x).items():
+        np.testing.assert_array_equal(exact[field], values)
+    at_particles = exact_solution(ds)  # the last snapshot's fluid particles
+    assert at_particles["density"].shape == (int((~ds["boundary"].values.astype(bool)).sum()),)
+    assert exact_solution(load(runs["sod-2d"]), 0.02, np.zeros((1, 2)))["density"].shape == (1,)
+
+
+@pytest.mark.parametrize("case, options", [("sod", ["--field", "rho"]), ("sod", ["--field", "v", "--time", "0.02"]),
+                                           ("sod-2d", [])])
+def test_gsph_plot_draws_a_single_run(runs, case, options, tmp_path, capsys):
+    from framework.cli import main
+
+    png = tmp_path / f"{case}.png"
+    assert main(["plot", str(runs[case]), *options, "-o", str(png)]) == 0, capsys.readouterr().err
+    data = png.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_gsph_plot_of_a_run_rejects_an_unknown_field(runs, tmp_path, capsys):
+    from framework.cli import main
+
+    assert main(["plot", str(runs["sod"]), "--field", "vorticity", "-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "density" in err and not list(tmp_path.iterdir())
