@@ -18,6 +18,7 @@ from framework.output import SnapshotWriter, exact_solution, write_netcdf
 from framework.registry import get_plugin_manager
 from framework.scheduler import Simulation
 from tests.conftest import ROOT
+from tests.framework.test_registry import _fake_distribution
 
 SOD = str(ROOT / "problems" / "sod.toml")
 TINY = ["--set", "problem.preset=standard", "--set", "problem.n_particles=60", "--set", "run.snapshots=2"]
@@ -180,11 +181,10 @@ def gsph_register(registry):
 
 
 def _distribution(tmp_path, name, module, body, entry_points):
-    (tmp_path / f"{module}.py").write_text(body)
-    info = tmp_path / f"{module}-0.1.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 0.1\n")
-    (info / "entry_points.txt").write_text("[gsph]\n" + "".join(f"{ep} = {module}\n" for ep in entry_points))
+    """A package with a .dist-info on sys.path whose entry points all name ``module``."""
+    _fake_distribution(tmp_path, name, module, body)
+    (tmp_path / f"{module}-0.1.dist-info" / "entry_points.txt").write_text(
+        "[gsph]\n" + "".join(f"{ep} = {module}\n" for ep in entry_points))
 
 
 def test_one_module_may_back_several_entry_points(tmp_path, gsph):
