@@ -182,7 +182,9 @@ class SnapshotWriter:
     The first call writes everything so far to a temporary file and renames it over
     ``path`` (an existing file is replaced only once the new run has a snapshot);
     later calls append the new snapshots and steps along the unlimited ``time``,
-    ``particle`` and ``step`` dimensions; ``finish`` sets the final attributes.
+    ``particle`` and ``step`` dimensions; ``finish`` sets the final attributes, and
+    ``replace`` rewrites the whole run (after a failure: with the steps since the last
+    snapshot and the failed state).
     """
 
     UNLIMITED = ("time", "particle", "step")
@@ -196,20 +198,24 @@ class SnapshotWriter:
         """First call: ``full`` is the whole run so far. Later calls: ``delta`` holds only the
         new snapshots and steps, and ``totals`` the new (time, step, particle) sizes."""
         if self.n_time == 0:
-            encoding = {name: {"zlib": False} for name in full.data_vars}
-            fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp")
-            os.close(fd)
-            try:
-                full.to_netcdf(tmp, engine="netcdf4", unlimited_dims=list(self.UNLIMITED), encoding=encoding)
-                follow_umask(tmp)
-                os.replace(tmp, self.path)
-            except BaseException:
-                Path(tmp).unlink(missing_ok=True)
-                raise
-            self.n_time, self.n_step, self.n_particle = full.sizes["time"], full.sizes["step"], full.sizes["particle"]
+            self.replace(full)
         else:
             self._append(delta)
             self.n_time, self.n_step, self.n_particle = totals
+
+    def replace(self, full: xr.Dataset) -> None:
+        """Write the whole run ``full`` to a temporary file and rename it over ``path``."""
+        encoding = {name: {"zlib": False} for name in full.data_vars}
+        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp")
+        os.close(fd)
+        try:
+            full.to_netcdf(tmp, engine="netcdf4", unlimited_dims=list(self.UNLIMITED), encoding=encoding)
+            follow_umask(tmp)
+            os.replace(tmp, self.path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        self.n_time, self.n_step, self.n_particle = full.sizes["time"], full.sizes["step"], full.sizes["particle"]
 
     def _open(self):
         """The file opened for appending, retried while another process holds a lock on it."""

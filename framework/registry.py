@@ -201,7 +201,8 @@ def _register(pm: pluggy.PluginManager, name: str, load, where: str) -> bool:
 def _first_line(exc: Exception, limit: int = 200) -> str:
     """An exception's message cut to its first line and ``limit`` characters (pluggy's
     messages carry the plugin manager's repr)."""
-    text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+    lines = str(exc).strip().splitlines()
+    text = lines[0] if lines else ""
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 

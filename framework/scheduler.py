@@ -141,7 +141,8 @@ class Simulation:
         self.diagnostics: dict[str, list] = {k: [] for k in names}
         self.t, self.step = 0.0, 0
         self.status, self.message = "running", ""
-        self.failed_snapshot = False  # the last snapshot holds the state a failure was found in
+        self.failed_state: dict | None = None  # the state a numerical instability was found in
+        self._failing: tuple[float, int] | None = None  # (time, step) of a failing step
         self.writer = writer
         self.state = None
         self.wall_time = self.startup_time = self.loop_time = 0.0
@@ -168,7 +169,7 @@ class Simulation:
         if ds.attrs.get("status") == "completed" and not overrides:
             raise ValueError(f"{path} holds a completed run; nothing to resume")
         sim = cls(RunConfig.load(json.loads(ds.attrs["config"]), overrides), writer=writer)
-        for k in range(ds.sizes["time"] - int(ds.attrs.get("failed_snapshot", 0))):
+        for k in range(ds.sizes["time"]):
             snap = ds.isel(time=k)
             present = np.isfinite(snap["density"].values)
             ids = ds["particle"].values[present]
@@ -287,7 +288,7 @@ class Simulation:
             self.status = "completed"
         except NumericalInstabilityError as exc:
             self.status, self.message = "failed", str(exc)
-            self._failure_snapshot()
+            self._keep_failed_state()
         except ConfigError:  # bad input found at setup: nothing is written
             raise
         except KeyboardInterrupt:
@@ -341,19 +342,19 @@ class Simulation:
         if self.t + dt * (1 + 1e-9) >= target:
             dt = target - self.t
         self.hook.gsph_before_step(simulation=self)
-        t_new, step_new = (target if self.t + dt >= target else self.t + dt), self.step + 1
+        t_old, t_new, step_old = self.t, (target if self.t + dt >= target else self.t + dt), self.step
         try:
             self.integrator.advance(self.state, dt, self.method.evolved, self._stage)
-            self.t, self.step = t_new, step_new
+            self.t, self.step = t_new, step_old + 1
             self._reorder()
             self.method.refresh(self.state)
             if self.problem.after_step(self.state, self.t):
                 self.state.require_rates(self.method.evolved)
                 self.method.refresh(self.state)
             n_floored = self._guard()
-        except NumericalInstabilityError:  # the failing step is recorded; its state becomes the last snapshot
-            self.t, self.step = t_new, step_new
-            self._record(dt, 0)
+        except NumericalInstabilityError:  # steps and final_time count the completed steps
+            self._failing = (t_new, step_old + 1)
+            self.t, self.step = t_old, step_old
             raise
         self._record(dt, n_floored)
         if self._interrupted():  # Ctrl-C takes effect here, between consistent steps
@@ -368,14 +369,17 @@ class Simulation:
             next_snap += 1
         return next_snap
 
-    def _failure_snapshot(self) -> None:
-        """After a numerical instability: the state it was found in as the last snapshot
-        (at the end of the failing step; an intermediate stage's state is labelled so too),
-        unless the last snapshot already holds it."""
-        if self.snapshots and self.snapshots[-1]["step"] == self.step:
+    def _keep_failed_state(self) -> None:
+        """After a numerical instability: keep the state it was found in (output as the
+        ``failed_*`` variables), labelled with the end of the failing step, also when an
+        intermediate stage of the integrator failed; not when the last snapshot holds it."""
+        t, step = self._failing or (self.t, self.step)
+        if self.snapshots and self.snapshots[-1]["step"] == step:
             return
-        self._snapshot()
-        self.failed_snapshot = True
+        try:
+            self.failed_state = {**self._take(), "time": t, "step": step}
+        except (ValueError, FloatingPointError, ZeroDivisionError, IndexError):
+            pass  # a problem's output variables that cannot be taken of this state: the message stays
 
     def _finish(self, wall0: float):
         """Release the method's buffers, set the timings, write the output; the Dataset."""
@@ -389,7 +393,9 @@ class Simulation:
         self.loop_time = end - first_step_end
         ds = self.dataset()
         if self.writer is not None:
-            if self.writer.n_time:
+            if self.failed_state is not None and (self.writer.n_time or not self.writer.path.exists()):
+                self.writer.replace(ds)  # the steps since the last snapshot and the failed state too
+            elif self.writer.n_time:
                 self.writer.finish(dict(ds.attrs))
             elif not self.writer.path.exists():  # never replace a file with a run that has no snapshot
                 self.writer.write(ds, None)
@@ -460,7 +466,8 @@ class Simulation:
         if "n_floored" in d:
             d["n_floored"].append(n_floored)
 
-    def _snapshot(self) -> None:
+    def _take(self) -> dict:
+        """The state as a snapshot record: fields sorted by id, the problem's and plugins' extras."""
         f = self.state.fields
         order = np.argsort(self.state.ids, kind="stable")
         snap = {name: f[name][order].copy() for name in (*SNAPSHOT_FIELDS.values(), "mass")}
@@ -472,7 +479,10 @@ class Simulation:
         # per-particle extras come in storage order, like the state: sort them by id too
         snap["extra"] = {name: (dims, np.asarray(values)[order] if dims and dims[0] == "particle" else values,
                                 attrs) for name, (dims, values, attrs) in extra.items()}
-        self.snapshots.append(snap)
+        return snap
+
+    def _snapshot(self) -> None:
+        self.snapshots.append(self._take())
         if self.writer is not None:
             n_old, s_old = self.writer.n_time, self.writer.n_step
             if n_old == 0:
@@ -489,7 +499,7 @@ class Simulation:
         attrs = {"title": f"gsph run: {self.problem.name} with {self.method.name}",
                  "status": self.status, "message": self.message,
                  "config": cfg.to_json(), "created": datetime.now(UTC).isoformat(),
-                 "steps": self.step, "final_time": self.t, "failed_snapshot": self.failed_snapshot,
+                 "steps": self.step, "final_time": self.t,
                  "wall_time": self.wall_time, "startup_time": self.startup_time, "loop_time": self.loop_time,
                  "numba_threads": numba.get_num_threads()}
         for kind in ("problem", "method", "riemann", "kernel", "integrator"):
@@ -502,8 +512,11 @@ class Simulation:
 
     def dataset(self):
         """The whole run so far as an xarray Dataset, with its metrics in attrs."""
-        ds = build_dataset(self.dimension, self.snapshots, self.diagnostics,
+        failed = [self.failed_state] if self.failed_state is not None else []
+        ds = build_dataset(self.dimension, self.snapshots + failed, self.diagnostics,
                            extra=self.problem.static_variables(), attrs=self._attrs())
+        if failed:  # apart from the snapshots, which never hold an unphysical state
+            ds = _split_failed_state(ds)
         if self.snapshots and self.diagnostics["dt"]:
             ds.attrs.update(metrics.conservation_drift(ds))
             n_ps = sum(self.diagnostics["n_active"][1:])
@@ -511,6 +524,19 @@ class Simulation:
         if self.snapshots:
             ds.attrs.update(metrics.run_errors(ds, self.problem))
         return ds
+
+
+def _split_failed_state(ds):
+    """A Dataset whose last time entry is a failed state -> the snapshots before it, plus that
+    state as the ``failed_<field>`` variables (no time dimension) and attrs ``failed_time``,
+    ``failed_step``."""
+    last = ds.isel(time=-1)
+    out = ds.isel(time=slice(0, -1))
+    for name in SNAPSHOT_FIELDS:
+        var = last[name].drop_vars("time")
+        out[f"failed_{name}"] = var.assign_attrs(long_name=f"{var.attrs['long_name']} in the failed state")
+    out.attrs.update(failed_time=float(last["time"]), failed_step=int(last["snapshot_step"]))
+    return out
 
 
 def _box_parameters(problem: Problem, axis: int) -> list[tuple[str, int]]:

@@ -117,18 +117,20 @@ def test_a_time_list_ending_before_t_end_still_stores_the_final_state():
 
 
 # -- 5. an instability keeps the failing state and every step's diagnostics ----------------------
-def test_instability_keeps_the_failing_state_and_complete_diagnostics(tmp_path):
+class Poison:
+    """Makes particle 50's energy negative after step 12: step 13 fails in the predictor stage."""
+
+    @hookimpl
+    def gsph_after_step(self, simulation):
+        if simulation.step == 12:
+            simulation.state.fields["total_energy"][50] = -50.0
+            simulation.method.refresh(simulation.state)
+
+
+def test_instability_keeps_the_failed_state_and_every_completed_step(tmp_path):
     cfg = {"problem": {"name": "sod", "preset": "standard", "n_particles": 100}, "method": "av-sph",
            "run": {"snapshots": 3}}
     out = tmp_path / "bad.nc"
-
-    class Poison:
-        @hookimpl
-        def gsph_after_step(self, simulation):
-            if simulation.step == 12:
-                simulation.state.fields["total_energy"][50] = -50.0
-                simulation.method.refresh(simulation.state)
-
     plugin = Poison()
     get_plugin_manager().register(plugin)
     try:
@@ -137,11 +139,13 @@ def test_instability_keeps_the_failing_state_and_complete_diagnostics(tmp_path):
         get_plugin_manager().unregister(plugin)
     disk = load(out)
     assert disk.attrs["status"] == "failed" and "step 13" in disk.attrs["message"]
-    assert disk.attrs["failed_snapshot"] == 1 and disk.sizes["time"] == 2
-    assert disk.attrs["steps"] == disk.sizes["step"] == int(disk["snapshot_step"].values[-1]) == 13
-    assert float(disk["time"].values[-1]) == disk.attrs["final_time"] == float(disk["step_time"].values[-1])
-    assert disk.sizes == mem.sizes
-    resumed = Simulation.resume(out)  # from the last regular snapshot, not the failing state
+    assert disk.attrs["steps"] == disk.sizes["step"] == 12 and disk.sizes["time"] == 1  # t = 0 only
+    assert float(disk["step_time"].values[-1]) == disk.attrs["final_time"]
+    assert disk.attrs["failed_step"] == 13 and disk.attrs["failed_time"] > disk.attrs["final_time"]
+    assert disk["failed_internal_energy"].values[50] < 0 and disk["failed_position"].dims == ("particle", "axis")
+    assert np.all(disk["pressure"].values >= 0)  # the snapshots never hold the unphysical state
+    assert disk.sizes == mem.sizes and set(disk.data_vars) == set(mem.data_vars)
+    resumed = Simulation.resume(out)  # from the last snapshot, not the failed state
     assert resumed.step == 0 and len(resumed.snapshots) == 1
 
 
