@@ -230,7 +230,9 @@ def _drop_switched(data: dict, before: dict[str, str | None]) -> None:
                       ConfigWarning, stacklevel=3)
 
 
-def _params(kind: str, name: str | None) -> set[str]:
+def _params(kind: str, name) -> set[str]:
+    if not isinstance(name, str):  # reported by validation
+        return set()
     try:
         return set(get_component(kind, name).Params.model_fields)
     except UnknownComponentError:  # reported by validation

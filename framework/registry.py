@@ -96,7 +96,7 @@ class Registry:
         self._check_kind(kind)
         try:
             return self._components[kind][name]
-        except KeyError:
+        except (KeyError, TypeError):  # TypeError: a name that is no string (a list, a table)
             valid = ", ".join(self.names(kind)) or "(none registered)"
             raise UnknownComponentError(
                 f"unknown {kind} {name!r}; valid: {valid} "

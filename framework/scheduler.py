@@ -342,19 +342,22 @@ class Simulation:
         if self.t + dt * (1 + 1e-9) >= target:
             dt = target - self.t
         self.hook.gsph_before_step(simulation=self)
-        t_old, t_new, step_old = self.t, (target if self.t + dt >= target else self.t + dt), self.step
+        t_new = target if self.t + dt >= target else self.t + dt
         try:
             self.integrator.advance(self.state, dt, self.method.evolved, self._stage)
-            self.t, self.step = t_new, step_old + 1
+        except NumericalInstabilityError:  # in a stage: the step is not taken, its state is kept
+            self._failing = (t_new, self.step + 1)
+            raise
+        self.t, self.step = t_new, self.step + 1
+        try:
             self._reorder()
             self.method.refresh(self.state)
             if self.problem.after_step(self.state, self.t):
                 self.state.require_rates(self.method.evolved)
                 self.method.refresh(self.state)
             n_floored = self._guard()
-        except NumericalInstabilityError:  # steps and final_time count the completed steps
-            self._failing = (t_new, step_old + 1)
-            self.t, self.step = t_old, step_old
+        except NumericalInstabilityError:  # the step is taken: recorded, its state kept
+            self._record(dt, 0)
             raise
         self._record(dt, n_floored)
         if self._interrupted():  # Ctrl-C takes effect here, between consistent steps
