@@ -149,12 +149,13 @@ def _positive_int(text: str) -> int:
     return value
 
 
-def _add_figure_options(p) -> None:
-    p.add_argument("--field", choices=("density", "velocity", "pressure"), default="density",
-                   help="field of the error axis (default: density)")
-    p.add_argument("--norm", choices=("L1", "L2", "Linf"), default="L1", help="error norm (default: L1)")
+def _add_figure_options(p, field: bool = True, prefix: str = "") -> None:
+    if field:
+        p.add_argument("--field", choices=("density", "velocity", "pressure"), default="density",
+                       help="field of the error axis (default: density)")
+    p.add_argument("--norm", choices=("L1", "L2", "Linf"), default="L1", help=f"{prefix}error norm (default: L1)")
     p.add_argument("--plain", action="store_true",
-                   help="per-particle means instead of volume-weighted (integral) errors")
+                   help=f"{prefix}per-particle means instead of volume-weighted (integral) errors")
 
 
 def _add_study_commands(sub) -> None:
@@ -186,9 +187,7 @@ def _add_study_commands(sub) -> None:
     g.add_argument("--field", help="study: field of the error axis (density, velocity, pressure; default: "
                    "density); run: any per-particle variable, or rho, v, p, e, u, h (default: density)")
     g.add_argument("--time", type=float, metavar="T", help="run: the snapshot nearest T (default: the last)")
-    g.add_argument("--norm", choices=("L1", "L2", "Linf"), default="L1", help="study: error norm (default: L1)")
-    g.add_argument("--plain", action="store_true",
-                   help="study: per-particle means instead of volume-weighted (integral) errors")
+    _add_figure_options(g, field=False, prefix="study: ")
 
 
 def _check_plotting(png: str | None) -> None:
