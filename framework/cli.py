@@ -76,6 +76,7 @@ def _load_config(path: str, overrides: list[str]):
 
 
 def _run(args) -> int:
+    from framework.config import ConfigError  # noqa: PLC0415
     from framework.output import SnapshotWriter, check_output_path  # noqa: PLC0415
     from framework.scheduler import Simulation  # noqa: PLC0415
 
@@ -88,7 +89,10 @@ def _run(args) -> int:
         cfg = _load_config(args.config, args.overrides)
         out = args.output or cfg.run.output or str(Path(args.config).with_suffix(".nc"))
         sim = Simulation(cfg, writer=SnapshotWriter(_checked(out, check_output_path)))
-    ds = sim.run(progress=args.progress)
+    try:
+        ds = sim.run(progress=args.progress)
+    except ConfigError as exc:  # e.g. a periodic box too small for the kernel, found at setup
+        raise CLIError(str(exc)) from None
     status = ds.attrs["status"]
     print(f"{status}: {sim.step} steps to t = {sim.t:.6g} in {sim.wall_time:.2f} s -> {out}")
     if status != "completed":
@@ -145,12 +149,13 @@ def _positive_int(text: str) -> int:
     return value
 
 
-def _add_figure_options(p) -> None:
-    p.add_argument("--field", choices=("density", "velocity", "pressure"), default="density",
-                   help="field of the error axis (default: density)")
-    p.add_argument("--norm", choices=("L1", "L2", "Linf"), default="L1", help="error norm (default: L1)")
+def _add_figure_options(p, field: bool = True, prefix: str = "") -> None:
+    if field:
+        p.add_argument("--field", choices=("density", "velocity", "pressure"), default="density",
+                       help="field of the error axis (default: density)")
+    p.add_argument("--norm", choices=("L1", "L2", "Linf"), default="L1", help=f"{prefix}error norm (default: L1)")
     p.add_argument("--plain", action="store_true",
-                   help="per-particle means instead of volume-weighted (integral) errors")
+                   help=f"{prefix}per-particle means instead of volume-weighted (integral) errors")
 
 
 def _add_study_commands(sub) -> None:
@@ -174,10 +179,15 @@ def _add_study_commands(sub) -> None:
     r.add_argument("--png", metavar="PATH", help="draw the figure (error vs cost, profiles, shock zoom) to PATH")
     r.add_argument("--markdown", action="store_true", help="print the table as Markdown")
     _add_figure_options(r)
-    g = sub.add_parser("plot", help="draw a study's figure (error vs cost, profiles, shock zoom)")
-    g.add_argument("results", help="study output written by `gsph compare` (netCDF)")
+    g = sub.add_parser("plot", help="draw a study's figure (error vs cost, profiles, shock zoom), or one "
+                       "snapshot of a run (profile against the exact solution, 2D map, radial profile)")
+    g.add_argument("results", help="study output written by `gsph compare`, or run output written by "
+                   "`gsph run` (netCDF)")
     g.add_argument("-o", "--output", metavar="PATH", help="figure path (default: RESULTS.png)")
-    _add_figure_options(g)
+    g.add_argument("--field", help="study: field of the error axis (density, velocity, pressure; default: "
+                   "density); run: any per-particle variable, or rho, v, p, e, u, h (default: density)")
+    g.add_argument("--time", type=float, metavar="T", help="run: the snapshot nearest T (default: the last)")
+    _add_figure_options(g, field=False, prefix="study: ")
 
 
 def _check_plotting(png: str | None) -> None:
@@ -258,11 +268,48 @@ def _report(args) -> int:
 
 
 def _plot(args) -> int:
+    from framework.plots import FIELD_ALIASES, save_run_plot  # noqa: PLC0415
+    from framework.study import FIELDS  # noqa: PLC0415
+
     png = args.output or str(Path(args.results).with_suffix(".png"))
     _check_plotting(png)
-    ds = _load_study_output(args.results)
-    _figure(ds, png, args)
+    ds = _load_plot_input(args.results)
+    field = FIELD_ALIASES.get(args.field, args.field) or "density"
+    if "variant" in ds.dims:
+        if field not in FIELDS:
+            raise CLIError(f"gsph plot: a study's --field is one of {', '.join(FIELDS)}, got {args.field!r}")
+        args.field = field
+        _figure(ds, png, args)
+        return 0
+    try:
+        save_run_plot(ds, png, field=field, time=args.time)
+    except ValueError as exc:
+        raise CLIError(f"gsph plot: {exc}") from None
+    print(f"figure -> {png}")
     return 0
+
+
+def _load_plot_input(path: str):
+    """A study output, else the output of a single run (loaded into memory)."""
+    from framework.config import ConfigError  # noqa: PLC0415
+    from framework.study import load  # noqa: PLC0415
+
+    try:
+        return load(path)
+    except ConfigError as exc:
+        if not Path(path).is_file():
+            raise CLIError(str(exc)) from None
+    import xarray as xr  # noqa: PLC0415
+
+    try:
+        with xr.open_dataset(path, engine="netcdf4") as stored:
+            ds = stored.load()
+    except (OSError, ValueError) as exc:
+        raise CLIError(f"cannot read {path} as netCDF: {exc}") from None
+    if "config" not in ds.attrs or not ds.sizes.get("time"):
+        raise CLIError(f"{path} is neither a study output (`gsph compare`) nor a run output with a snapshot "
+                       "(`gsph run`)")
+    return ds
 
 
 # -- benchmarks: gsph bench ----------------------------------------------------------------------

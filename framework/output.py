@@ -107,6 +107,24 @@ def build_dataset(dimension: int, snapshots: list[dict], diagnostics: dict[str, 
     return xr.Dataset(data_vars, coords=coords, attrs=_netcdf_attrs(attrs or {}))
 
 
+def exact_solution(ds: xr.Dataset, t: float | None = None, positions: np.ndarray | None = None
+                   ) -> dict[str, np.ndarray] | None:
+    """The exact density, velocity (along x) and pressure of a run's output, or None where
+    its problem has none: the problem is rebuilt from the stored ``config`` attribute and
+    evaluated at time ``t`` (default: the last snapshot) at ``positions`` (n, d) (default:
+    the fluid particles of the snapshot nearest ``t``)."""
+    from framework.config import RunConfig  # noqa: PLC0415
+
+    problem = RunConfig.load(json.loads(ds.attrs["config"])).instantiate("problem")
+    times = ds["time"].values
+    t = float(times[-1]) if t is None else float(t)
+    if positions is None:
+        snap = ds.isel(time=int(np.argmin(np.abs(times - t))))
+        keep = ~ds["boundary"].values.astype(bool) & np.isfinite(snap["density"].values)
+        positions = snap["position"].values[keep]
+    return problem.exact(t, np.asarray(positions, float).reshape(-1, problem.dimension))
+
+
 def _netcdf_attrs(attrs: dict) -> dict:
     """netCDF attributes must be str or numbers: dicts become JSON, None becomes ''."""
     out = {}
@@ -121,6 +139,13 @@ def _netcdf_attrs(attrs: dict) -> dict:
     return out
 
 
+def follow_umask(path: str | Path) -> None:
+    """Give ``path`` the mode a new file gets from the umask (``mkstemp`` makes 0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)
+
+
 def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
     """Write atomically: a temporary file beside ``path``, then rename over it."""
     path = Path(path)
@@ -128,6 +153,7 @@ def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
     os.close(fd)
     try:
         ds.to_netcdf(tmp, engine="netcdf4")
+        follow_umask(tmp)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -156,7 +182,9 @@ class SnapshotWriter:
     The first call writes everything so far to a temporary file and renames it over
     ``path`` (an existing file is replaced only once the new run has a snapshot);
     later calls append the new snapshots and steps along the unlimited ``time``,
-    ``particle`` and ``step`` dimensions; ``finish`` sets the final attributes.
+    ``particle`` and ``step`` dimensions; ``finish`` sets the final attributes, and
+    ``replace`` rewrites the whole run (after a failure: with the steps since the last
+    snapshot and the failed state).
     """
 
     UNLIMITED = ("time", "particle", "step")
@@ -170,19 +198,24 @@ class SnapshotWriter:
         """First call: ``full`` is the whole run so far. Later calls: ``delta`` holds only the
         new snapshots and steps, and ``totals`` the new (time, step, particle) sizes."""
         if self.n_time == 0:
-            encoding = {name: {"zlib": False} for name in full.data_vars}
-            fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp")
-            os.close(fd)
-            try:
-                full.to_netcdf(tmp, engine="netcdf4", unlimited_dims=list(self.UNLIMITED), encoding=encoding)
-                os.replace(tmp, self.path)
-            except BaseException:
-                Path(tmp).unlink(missing_ok=True)
-                raise
-            self.n_time, self.n_step, self.n_particle = full.sizes["time"], full.sizes["step"], full.sizes["particle"]
+            self.replace(full)
         else:
             self._append(delta)
             self.n_time, self.n_step, self.n_particle = totals
+
+    def replace(self, full: xr.Dataset) -> None:
+        """Write the whole run ``full`` to a temporary file and rename it over ``path``."""
+        encoding = {name: {"zlib": False} for name in full.data_vars}
+        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp")
+        os.close(fd)
+        try:
+            full.to_netcdf(tmp, engine="netcdf4", unlimited_dims=list(self.UNLIMITED), encoding=encoding)
+            follow_umask(tmp)
+            os.replace(tmp, self.path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        self.n_time, self.n_step, self.n_particle = full.sizes["time"], full.sizes["step"], full.sizes["particle"]
 
     def _open(self):
         """The file opened for appending, retried while another process holds a lock on it."""

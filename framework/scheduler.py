@@ -26,7 +26,7 @@ import numpy as np
 
 from framework import metrics
 from framework.components import Problem
-from framework.config import RunConfig
+from framework.config import ConfigError, RunConfig
 from framework.output import SNAPSHOT_FIELDS, build_dataset, package_versions
 
 
@@ -38,6 +38,11 @@ class NumericalInstabilityError(RuntimeError):
         why = f" ({reason})" if reason else ""
         super().__init__(f"numerical instability at step {step}, t = {t:.6g}: particle {particle} "
                          f"has {field} = {value:.6g}{why}")
+
+
+class GeometryError(ConfigError):
+    """The problem's periodic box is too small for the kernel support; found at setup,
+    before anything is written, and naming the parameters that would fix it."""
 
 
 @numba.njit(cache=True)
@@ -126,14 +131,18 @@ class Simulation:
         snaps = cfg.run.snapshots
         if isinstance(snaps, int):
             times = np.linspace(0.0, self.t_end, snaps) if snaps > 1 else np.array([self.t_end])
-        else:
-            times = np.array(sorted(snaps))
+        else:  # validated: increasing, within [0, t_end]; the final state is always stored
+            times = np.array(snaps, float)
+            if times[-1] < self.t_end * (1 - 1e-12):
+                times = np.append(times, self.t_end)
         self.snapshot_times = times
         self.snapshots: list[dict] = []
         names = _DIAGNOSTICS + (("n_floored",) if cfg.run.on_instability == "floor" else ())
         self.diagnostics: dict[str, list] = {k: [] for k in names}
         self.t, self.step = 0.0, 0
         self.status, self.message = "running", ""
+        self.failed_state: dict | None = None  # the state a numerical instability was found in
+        self._failing: tuple[float, int] | None = None  # (time, step) of a failing step
         self.writer = writer
         self.state = None
         self.wall_time = self.startup_time = self.loop_time = 0.0
@@ -193,7 +202,11 @@ class Simulation:
         self.state = resumed if resumed is not None else self.problem.initial_particles()
         self.method.bind(self.dimension, self.kernel, self.riemann, self.problem.gamma)
         self.method.set_box(self.problem.periodic_box())
-        self.method.initialise(self.state, resumed=resumed is not None)
+        try:
+            self.method.initialise(self.state, resumed=resumed is not None)
+        except ValueError:
+            self._check_geometry()
+            raise
         self.state.require_rates(self.method.evolved)
         bounds = self.problem.domain_bounds()
         periodic = self.problem.periodic_box() > 0
@@ -205,6 +218,26 @@ class Simulation:
         if getattr(self.method.params, "reorder_every", 0) and not self._reorderable:
             warnings.warn(f"method.reorder_every is ignored: problem {self.problem.name!r} adds or removes "
                           "particles", stacklevel=2)
+
+    def _check_geometry(self) -> None:
+        """Raise :class:`GeometryError` when the kernel support of the widest particle,
+        support * h_max, is more than half the period along a periodic axis."""
+        box = np.asarray(self.problem.periodic_box(), float)
+        h = self.state.fields.get("smoothing_length")
+        if h is None or not h.size:
+            return
+        reach = self.kernel.support * float(np.max(h))
+        axes = [k for k in range(box.size) if 0 < box[k] < 2 * reach]
+        if not axes:
+            return
+        axis = axes[0]
+        fixes = [f"raise problem.{name} (now {value})" for name, value in _box_parameters(self.problem, axis)]
+        if "eta" in self.method.params.model_fields:
+            fixes.append(f"lower method.eta (now {self.method.params.eta:g})")
+        fixes.append(f"use a kernel of smaller support than kernel.name = {self.kernel.name!r}")
+        raise GeometryError(f"problem {self.problem.name!r}: the kernel support {self.kernel.support:g} h_max "
+                            f"= {reach:.3g} exceeds half the periodic box along axis {axis} "
+                            f"({box[axis] / 2:.3g}): {', or '.join(fixes)}")
 
     def _reorder(self) -> None:
         """At a step boundary: store the particles in cell order if the method says it is due."""
@@ -255,6 +288,9 @@ class Simulation:
             self.status = "completed"
         except NumericalInstabilityError as exc:
             self.status, self.message = "failed", str(exc)
+            self._keep_failed_state()
+        except ConfigError:  # bad input found at setup: nothing is written
+            raise
         except KeyboardInterrupt:
             self.status, self.message = "interrupted", f"interrupted at step {self.step}, t = {self.t:.6g}"
         except (RuntimeError, ValueError, FloatingPointError, ZeroDivisionError) as exc:
@@ -306,15 +342,23 @@ class Simulation:
         if self.t + dt * (1 + 1e-9) >= target:
             dt = target - self.t
         self.hook.gsph_before_step(simulation=self)
-        self.integrator.advance(self.state, dt, self.method.evolved, self._stage)
-        self.t = target if self.t + dt >= target else self.t + dt
-        self.step += 1
-        self._reorder()
-        self.method.refresh(self.state)
-        if self.problem.after_step(self.state, self.t):
-            self.state.require_rates(self.method.evolved)
+        t_new = target if self.t + dt >= target else self.t + dt
+        try:
+            self.integrator.advance(self.state, dt, self.method.evolved, self._stage)
+        except NumericalInstabilityError:  # in a stage: the step is not taken, its state is kept
+            self._failing = (t_new, self.step + 1)
+            raise
+        self.t, self.step = t_new, self.step + 1
+        try:
+            self._reorder()
             self.method.refresh(self.state)
-        n_floored = self._guard()
+            if self.problem.after_step(self.state, self.t):
+                self.state.require_rates(self.method.evolved)
+                self.method.refresh(self.state)
+            n_floored = self._guard()
+        except NumericalInstabilityError:  # the step is taken: recorded, its state kept
+            self._record(dt, 0)
+            raise
         self._record(dt, n_floored)
         if self._interrupted():  # Ctrl-C takes effect here, between consistent steps
             raise KeyboardInterrupt
@@ -328,6 +372,18 @@ class Simulation:
             next_snap += 1
         return next_snap
 
+    def _keep_failed_state(self) -> None:
+        """After a numerical instability: keep the state it was found in (output as the
+        ``failed_*`` variables), labelled with the end of the failing step, also when an
+        intermediate stage of the integrator failed; not when the last snapshot holds it."""
+        t, step = self._failing or (self.t, self.step)
+        if self.snapshots and self.snapshots[-1]["step"] == step:
+            return
+        try:
+            self.failed_state = {**self._take(), "time": t, "step": step}
+        except (ValueError, FloatingPointError, ZeroDivisionError, IndexError):
+            pass  # a problem's output variables that cannot be taken of this state: the message stays
+
     def _finish(self, wall0: float):
         """Release the method's buffers, set the timings, write the output; the Dataset."""
         end = time.perf_counter()
@@ -340,7 +396,9 @@ class Simulation:
         self.loop_time = end - first_step_end
         ds = self.dataset()
         if self.writer is not None:
-            if self.writer.n_time:
+            if self.failed_state is not None and (self.writer.n_time or not self.writer.path.exists()):
+                self.writer.replace(ds)  # the steps since the last snapshot and the failed state too
+            elif self.writer.n_time:
                 self.writer.finish(dict(ds.attrs))
             elif not self.writer.path.exists():  # never replace a file with a run that has no snapshot
                 self.writer.write(ds, None)
@@ -411,7 +469,8 @@ class Simulation:
         if "n_floored" in d:
             d["n_floored"].append(n_floored)
 
-    def _snapshot(self) -> None:
+    def _take(self) -> dict:
+        """The state as a snapshot record: fields sorted by id, the problem's and plugins' extras."""
         f = self.state.fields
         order = np.argsort(self.state.ids, kind="stable")
         snap = {name: f[name][order].copy() for name in (*SNAPSHOT_FIELDS.values(), "mass")}
@@ -423,7 +482,10 @@ class Simulation:
         # per-particle extras come in storage order, like the state: sort them by id too
         snap["extra"] = {name: (dims, np.asarray(values)[order] if dims and dims[0] == "particle" else values,
                                 attrs) for name, (dims, values, attrs) in extra.items()}
-        self.snapshots.append(snap)
+        return snap
+
+    def _snapshot(self) -> None:
+        self.snapshots.append(self._take())
         if self.writer is not None:
             n_old, s_old = self.writer.n_time, self.writer.n_step
             if n_old == 0:
@@ -453,8 +515,11 @@ class Simulation:
 
     def dataset(self):
         """The whole run so far as an xarray Dataset, with its metrics in attrs."""
-        ds = build_dataset(self.dimension, self.snapshots, self.diagnostics,
+        failed = [self.failed_state] if self.failed_state is not None else []
+        ds = build_dataset(self.dimension, self.snapshots + failed, self.diagnostics,
                            extra=self.problem.static_variables(), attrs=self._attrs())
+        if failed:  # apart from the snapshots, which never hold an unphysical state
+            ds = _split_failed_state(ds)
         if self.snapshots and self.diagnostics["dt"]:
             ds.attrs.update(metrics.conservation_drift(ds))
             n_ps = sum(self.diagnostics["n_active"][1:])
@@ -462,6 +527,43 @@ class Simulation:
         if self.snapshots:
             ds.attrs.update(metrics.run_errors(ds, self.problem))
         return ds
+
+
+def _split_failed_state(ds):
+    """A Dataset whose last time entry is a failed state -> the snapshots before it, plus that
+    state as the ``failed_<field>`` variables (no time dimension) and attrs ``failed_time``,
+    ``failed_step``."""
+    last = ds.isel(time=-1)
+    out = ds.isel(time=slice(0, -1))
+    for name in SNAPSHOT_FIELDS:
+        var = last[name].drop_vars("time")
+        out[f"failed_{name}"] = var.assign_attrs(long_name=f"{var.attrs['long_name']} in the failed state")
+    out.attrs.update(failed_time=float(last["time"]), failed_step=int(last["snapshot_step"]))
+    return out
+
+
+def _box_parameters(problem: Problem, axis: int) -> list[tuple[str, int]]:
+    """The integer parameters of ``problem`` whose doubling widens its periodic box along
+    ``axis`` relative to the particle spacing (m / rho)^(1/d) (e.g. sod-2d's ``rows``), with
+    their values: what a too small box asks to raise."""
+
+    def ratio(p: Problem) -> float:
+        state = p.initial_particles()
+        free = ~state.fixed
+        spacing = (state.mass[free] / state.density[free]) ** (1.0 / p.dimension)
+        return float(np.max(spacing)) / float(np.asarray(p.periodic_box(), float)[axis])
+
+    base, found = ratio(problem), []
+    for name, value in problem.params.model_dump().items():
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            continue
+        try:
+            doubled = type(problem)({**problem.params.model_dump(), name: 2 * value})
+            if doubled.dimension == problem.dimension and ratio(doubled) < 0.9 * base:
+                found.append((name, value))
+        except (ValueError, TypeError, ZeroDivisionError, IndexError):
+            continue
+    return found
 
 
 @contextlib.contextmanager
