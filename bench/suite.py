@@ -10,7 +10,9 @@ Sections (all by default, or ``--only``):
 - ``threads``  speed-up of 2 numba threads over 1 (2D N = 1e5; 1e6 with --large);
 - ``startup``  cold (empty caches) and warm ``gsph run`` of the Sod example;
 - ``memory``   peak memory per particle in 2D (N = 1e5; 1e6 with --large);
-- ``riemann``  star-solver throughput (bench/riemann_throughput.py, short).
+- ``riemann``  star-solver throughput (bench/riemann_throughput.py, short);
+- ``reproductions`` the long reproductions the test suite leaves out (``pytest -m slow``):
+               each test's outcome and duration.
 
 Prints the tables (Markdown) and the targets with their measured values, and writes
 everything as JSON (default bench/results.json). The machine is shared: every section
@@ -26,7 +28,7 @@ import math
 import time
 from pathlib import Path
 
-SECTIONS = ("targets", "steps", "ceiling", "threads", "startup", "memory", "riemann")
+SECTIONS = ("targets", "steps", "ceiling", "threads", "startup", "memory", "riemann", "reproductions")
 DEFAULT_OUT = Path(__file__).resolve().parent / "results.json"
 
 
@@ -175,8 +177,31 @@ def _riemann(args):
     return rows
 
 
+def _reproductions(args):
+    """``pytest -m slow`` in a child process (its own numba threads), one row per test."""
+    import subprocess  # noqa: PLC0415
+    import sys  # noqa: PLC0415
+    import tempfile  # noqa: PLC0415
+    import xml.etree.ElementTree as ET  # noqa: PLC0415
+
+    root = Path(__file__).resolve().parent.parent
+    with tempfile.TemporaryDirectory() as tmp:
+        report = Path(tmp) / "slow.xml"
+        select = ["-m", "slow", "--collect-only"] if args.quick else ["-m", "slow"]
+        subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *select,
+                        f"--junitxml={report}"], cwd=root, check=False)
+        cases = ET.parse(report).getroot().iter("testcase") if report.exists() else ()
+        rows = [{"test": f"{c.get('classname')}::{c.get('name')}", "seconds": float(c.get("time", 0.0)),
+                 "outcome": next((child.tag for child in c if child.tag in ("failure", "error", "skipped")), "passed")}
+                for c in cases]
+    for r in rows:
+        _log(f"  {r['outcome']:<8} {r['seconds']:7.1f} s  {r['test']}")
+    return rows
+
+
 _SECTIONS = {"targets": lambda a: run_targets(a.quick), "steps": _steps, "ceiling": _ceiling,
-             "threads": _threads, "startup": _startup, "memory": _memory, "riemann": _riemann}
+             "threads": _threads, "startup": _startup, "memory": _memory, "riemann": _riemann,
+             "reproductions": _reproductions}
 
 
 # -- targets ------------------------------------------------------------------------------------

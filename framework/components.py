@@ -228,6 +228,11 @@ class Problem(Component):
     dimension: ClassVar[int] = 1
     #: variables the problem adds to the output beyond the standard schema
     output_variables: ClassVar[tuple[str, ...]] = ()
+    #: the largest kernel support (in h) its boundary layers and images are sized for
+    max_kernel_support: ClassVar[float] = math.inf
+    #: kernel used when the config names none, instead of the method's ``default_kernel``
+    #: (a problem whose geometry is sized for one kernel; None: the method's)
+    default_kernel: ClassVar[str | None] = None
 
     @property
     def gamma(self) -> float:

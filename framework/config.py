@@ -81,6 +81,16 @@ def _component_section(kind: str, value: Any) -> dict:
     return {"name": name, **params.model_dump(mode="json")}
 
 
+def _problem_class(data: dict):
+    """The problem class a raw config names, or None (its errors are the problem validator's)."""
+    section = data.get("problem")
+    name = section if isinstance(section, str) else (section or {}).get("name") if isinstance(section, dict) else None
+    try:
+        return get_component("problem", name) if isinstance(name, str) else None
+    except UnknownComponentError:
+        return None
+
+
 class RunConfig(BaseModel):
     """A whole run: which components, their parameters, and the time loop."""
 
@@ -103,7 +113,8 @@ class RunConfig(BaseModel):
     @model_validator(mode="before")
     @classmethod
     def _method_defaults(cls, data):
-        """The Riemann section only for methods that use one; the method's default integrator."""
+        """The Riemann section only for methods that use one; the default integrator and kernel:
+        the problem's (``Problem.default_kernel``) or else the method's."""
         if not isinstance(data, dict):
             return data
         method = data.get("method", {"name": DEFAULTS["method"]})
@@ -119,7 +130,8 @@ class RunConfig(BaseModel):
         uses = "riemann" in method_cls.requires
         data = dict(data)
         for kind in ("integrator", "kernel"):
-            section, default = data.get(kind), getattr(method_cls, f"default_{kind}")
+            section, default = data.get(kind), getattr(_problem_class(data), f"default_{kind}", None)
+            default = default or getattr(method_cls, f"default_{kind}")
             if section is None:
                 data[kind] = {"name": default}
             elif isinstance(section, dict) and "name" not in section:
@@ -140,7 +152,11 @@ class RunConfig(BaseModel):
             if d not in dims:
                 raise ValueError(f"{kind} {cls.name!r} supports dimensions {dims}, "
                                  f"problem {problem.name!r} is {d}D")
-        self._resolve_eta(get_component("kernel", self.kernel["name"]), d)
+        kernel = get_component("kernel", self.kernel["name"])
+        if kernel.support > problem.max_kernel_support:
+            raise ValueError(f"kernel {kernel.name!r} has a support of {kernel.support:g} h; problem "
+                             f"{problem.name!r} is sized for at most {problem.max_kernel_support:g} h")
+        self._resolve_eta(kernel, d)
         if self.run.t_end is None:
             self.run.t_end = float(self.instantiate("problem").default_run()["t_end"])
         if isinstance(self.run.snapshots, list) and max(self.run.snapshots) > self.run.t_end:

@@ -12,7 +12,9 @@ strong-shock limit, so the two differ only in how cold the pre-shock gas is). To
 test 3 is the pressure ratio 1e5 at equal densities. ``low-density-region`` is a gas
 of density 1e-6 of its surroundings in pressure equilibrium with it, at rest: the exact
 solution is the initial state (a stationary contact), so any motion is numerical; its
-sound speed is 1000 times that of the dense side. ``mach-30-collision`` is two equal
+sound speed is 1000 times that of the dense side (1183), and its end time 0.02 is about 24
+sound crossings of the unit domain by the thin gas, 6 times the longest that any method has
+taken to break there (its time step is that of the thin gas, so 0.2 would cost 1e5 steps). ``mach-30-collision`` is two equal
 streams, each at Mach 30 towards x0 (rho = 1.4, p = 1, so a = 1 and u = +-30),
 giving two shocks at +-6.03 (Mach 36 relative to the incoming gas) and a compression to
 8.37 (p* = 1514). Its end time 0.01 keeps the inflowing boundary particles (which move
@@ -69,7 +71,7 @@ STATES: dict[str, RiemannState] = {
         (1.0, 0.0, 1.0), (0.125, 0.0, 1e-8), 0.5, (0.0, 1.0), 0.2,
         "Strong blast: Sod's densities with pressure ratio 1e8, shock at Mach 4.2e3 into cold gas"),
     "low-density-region": RiemannState(
-        (1.0, 0.0, 1.0), (1e-6, 0.0, 1.0), 0.5, (0.0, 1.0), 0.2,
+        (1.0, 0.0, 1.0), (1e-6, 0.0, 1.0), 0.5, (0.0, 1.0), 0.02,
         "Region of density 1e-6 of its surroundings in pressure equilibrium: a stationary contact"),
     "mach-30-collision": RiemannState(
         (1.4, 30.0, 1.0), (1.4, -30.0, 1.0), 0.5, (0.0, 1.0), 0.01,

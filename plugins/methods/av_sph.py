@@ -107,6 +107,8 @@ class AVSPH(SPHMethod):
     description = "Standard SPH (12)-(15) with Monaghan artificial viscosity (Monaghan 1992)"
     Params = AVParams
     loops = (av_sph_rates, correction_matrices)
+    #: converges on Sod where the cubic spline stalls (docs/discretisation.md)
+    default_kernel = "quintic-spline"
 
     def derivatives(self, state):
         prm = self.params

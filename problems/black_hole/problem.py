@@ -116,6 +116,9 @@ class BlackHole(BlackHoleDiagnostics, Problem):
                    "Molteni, Toth & Kuznetsov 1999)")
     dimension = 2
     Params = BlackHoleParams
+    #: the buffer rings and the sector images (IMAGE_REACH) are sized for a 2 h support
+    max_kernel_support = 2.0
+    default_kernel = "cubic-spline"
     output_variables = ("particle_kind", "radial_mach", "specific_angular_momentum", "mach_profile",
                         "angular_momentum_profile", "surface_density_profile", "mass_flux_profile",
                         "bernoulli_profile", "bin_count", "enclosed_mass", "shock_radius",

@@ -537,6 +537,7 @@ def shocked_runs():
     return runs
 
 
+@pytest.mark.slow  # three runs to t = 300: a reproduction (python -m bench --only reproductions)
 def test_splitting_holds_the_shock_that_the_unresolved_inner_zone_loses(shocked_runs):
     """Inside r ~ 4 the equal-mass rings are up to 20 times longer radially than azimuthally,
     so a ring feels mostly itself; splitting them radially (split_aspect 1.5) keeps the shock
@@ -550,6 +551,7 @@ def test_splitting_holds_the_shock_that_the_unresolved_inner_zone_loses(shocked_
     assert split["mass_flux_max_deviation"] < 0.4 * plain["mass_flux_max_deviation"]
 
 
+@pytest.mark.slow  # three runs to t = 300: a reproduction (python -m bench --only reproductions)
 def test_mc_limiter_keeps_the_transonic_zone_adiabatic(shocked_runs, analytic):
     """The post-shock flow is adiabatic: p / Sigma^gamma keeps its analytic post-shock value
     down to the sonic point. Minmod's midpoint jumps in the curved transonic flow heat it
@@ -573,6 +575,7 @@ def test_mc_limiter_keeps_the_transonic_zone_adiabatic(shocked_runs, analytic):
     assert abs(excess["mc"]) < 0.05
 
 
+@pytest.mark.slow  # three runs to t = 300: a reproduction (python -m bench --only reproductions)
 def test_pairwise_runs_keep_the_lattice_symmetry_and_windows_end_where_asked(shocked_runs):
     """gsph-pairwise is rotation invariant and the splitting acts on radii only, so the
     N-fold symmetric start stays symmetric to round-off (grown from 1e-17; docs/reports/2026-12-black-hole.md:
@@ -586,6 +589,7 @@ def test_pairwise_runs_keep_the_lattice_symmetry_and_windows_end_where_asked(sho
     assert early["window_end"] == 150.0 and early["window_start"] == pytest.approx(100.0)
 
 
+@pytest.mark.slow  # three runs to t = 300: a reproduction (python -m bench --only reproductions)
 def test_bookkeeping_closes_with_splits(shocked_runs):
     ds = shocked_runs[1.5]
     present = np.isfinite(ds["density"].values)
@@ -698,6 +702,7 @@ def test_a_sector_run_refuses_to_resume():
         fresh.after_step(state, 1.0)
 
 
+@pytest.mark.slow  # three runs to t = 300: a reproduction (python -m bench --only reproductions)
 def test_an_axisymmetric_sector_follows_the_symmetric_full_disc_to_t_300(shocked_runs):
     """sectors = N keeps one particle per ring: the axisymmetric model. While the full disc
     stays symmetric (minmod, N = 64, to t = 300: A_k < 1e-6) the two are the same run: the

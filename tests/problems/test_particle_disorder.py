@@ -1,7 +1,7 @@
 """Particle disorder: Sod-2D on a jittered lattice runs for every method, with bounded errors.
 
 Standard Sod (t = 0.2) in the periodic-in-y box of ``sod-2d``, 100 particles per row,
-12 rows; every fluid particle displaced by up to 0.3 of the local spacing in x and y
+12 rows (24 for AV-SPH, whose quintic spline reaches 3h); every fluid particle displaced by up to 0.3 of the local spacing in x and y
 (uniform, seeded). Each method (AV-SPH, GSPH Method 1, Method 2 with Cartesian and with
 eigen axes) must complete with finite fields, and its errors are compared with those
 of the same method on the undisturbed lattice:
@@ -32,7 +32,10 @@ import pytest
 
 import framework
 
-N, ROWS, JITTER = 100, 12, 0.3
+N, JITTER = 100, 0.3
+#: rows per method: 12, or 24 where the default kernel is the quintic spline (its 3h support
+#: needs a box taller than 6h on the thin side)
+ROWS = {"av-sph": 24}
 METHODS = {"av-sph": {"name": "av-sph"}, "gsph-method1": {"name": "gsph-method1"},
            "gsph-method2": {"name": "gsph-method2", "axes": "cartesian"},
            "gsph-method2-eigen": {"name": "gsph-method2", "axes": "eigen"}}
@@ -40,7 +43,7 @@ RATIO_TO_LATTICE, AGAINST_LATTICE, TRANSVERSE = 2.0, 0.05, 0.5
 
 
 def run(method: str, jitter: float, seed: int = 1):
-    cfg = {"problem": {"name": "sod-2d", "preset": "standard", "n_particles": N, "rows": ROWS,
+    cfg = {"problem": {"name": "sod-2d", "preset": "standard", "n_particles": N, "rows": ROWS.get(method, 12),
                        "arrangement": "rows", "jitter": jitter, "seed": seed},
            "method": METHODS[method], "run": {"snapshots": 2}}
     return framework.run(cfg, progress=False)

@@ -175,11 +175,14 @@ def y_averaged(ds, rows):
     return x, out
 
 
-@pytest.mark.parametrize("method", [M1, M2, M2_EIGEN, PW], ids=["m1", "m2", "m2-eigen", "pairwise"])
-def test_sod_2d_matches_1d(method):
+@pytest.mark.parametrize("method,rows", [(M1, 8), (M2, 8), (M2_EIGEN, 8), (PW, 16)],
+                         ids=["m1", "m2", "m2-eigen", "pairwise"])
+def test_sod_2d_matches_1d(method, rows):
+    """8 rows, 16 for gsph-pairwise: its quintic spline reaches 3h, and the thin gas's h
+    must stay below a sixth of the periodic height."""
     from framework.metrics import error_norms
 
-    n, rows = 200, 8
+    n = 200
     one_d = run({**PAPER, "n_particles": n}, method)
     problem = {"name": "sod-2d", "preset": "paper", "n_particles": n, "rows": rows, "arrangement": "rows"}
     ds = run(problem, method)
