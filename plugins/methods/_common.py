@@ -24,10 +24,6 @@ from framework.neighbours import NeighbourSearch
 
 #: det(E_i) below this (E_i = I for a full, regular neighbourhood): E_i is treated as singular
 DET_MIN = 1e-2
-#: the one-sidedness |h_i sum_k V_k grad_i W_ik| of a neighbourhood (0 for a full one, about
-#: W(0) h^d ~ 0.5 at a free surface): up to SURFACE_FULL the linearly exact gradient applies in
-#: full, from SURFACE_NONE on the kernel gradient (E_i^-1 = I), linear in between
-SURFACE_FULL, SURFACE_NONE = 0.05, 0.1
 
 
 class SPHParams(Params):
@@ -122,15 +118,13 @@ class GradientParams(Params):
 
 def correction_matrices(x, m, rho, h, offsets, indices, box, corr):
     """corr[i] = E_i^-1, E_i = sum_k (m_k/rho_k) (r_k - r_i) (x) grad_i W_ik, for every particle
-    (the fixed ones too: they are neighbours), blended towards the identity at free surfaces
-    (:func:`trust`). A linear q = c . r gives sum_k (m_k/rho_k) (q_k - q_i) grad_i W_ik = E_i^T c
-    exactly."""
+    (the fixed ones too: they are neighbours); the identity where det E_i < DET_MIN. A linear
+    q = c . r gives sum_k (m_k/rho_k) (q_k - q_i) grad_i W_ik = E_i^T c exactly."""
     n, d = x.shape
     for i in numba.prange(n):
         for a in range(d):
             for b in range(d):
                 corr[i, a, b] = 0.0
-        a0 = a1 = a2 = 0.0
         for jj in range(offsets[i], offsets[i + 1]):
             k = indices[jj]
             s0, s1, s2 = separation(x, i, k, box)  # r_k - r_i
@@ -138,7 +132,6 @@ def correction_matrices(x, m, rho, h, offsets, indices, box, corr):
             if r == 0.0:
                 continue
             f = -m[k] / rho[k] * DW(r, 0.5 * (h[i] + h[k])) / r  # V_k grad_i W_ik = f (r_k - r_i)
-            a0, a1, a2 = a0 + f * s0, a1 + f * s1, a2 + f * s2
             for a in range(d):
                 sa = s0 if a == 0 else (s1 if a == 1 else s2)
                 corr[i, a, 0] += sa * f * s0
@@ -147,7 +140,6 @@ def correction_matrices(x, m, rho, h, offsets, indices, box, corr):
                 if d > 2:
                     corr[i, a, 2] += sa * f * s2
         invert(corr, i, d)
-        trust(corr, i, d, h[i] * math.sqrt(a0 * a0 + a1 * a1 + a2 * a2))
 
 
 @numba.njit(cache=True, inline="always")
@@ -181,20 +173,6 @@ def invert(mat, i, d):
     mat[i, 0, 2] = (a01 * a12 - a02 * a11) / det
     mat[i, 1, 2] = (a02 * a10 - a00 * a12) / det
     mat[i, 2, 2] = (a00 * a11 - a01 * a10) / det
-
-
-@numba.njit(cache=True, inline="always")
-def trust(corr, i, d, surface):
-    """corr[i] <- w corr[i] + (1 - w) I, w = 1 for a ``surface`` (the one-sidedness
-    |h_i sum_k V_k grad_i W_ik|) up to SURFACE_FULL, 0 from SURFACE_NONE: at a free surface
-    (vacuum, a particle that lost its neighbours on one side) E_i^-1 amplifies the one-sided
-    sums instead of correcting a discretisation error, so the kernel gradient takes over."""
-    if surface <= SURFACE_FULL:
-        return
-    w = max(0.0, (SURFACE_NONE - surface) / (SURFACE_NONE - SURFACE_FULL))
-    for a in range(d):
-        for b in range(d):
-            corr[i, a, b] = w * corr[i, a, b] + (1.0 - w if a == b else 0.0)
 
 
 @numba.njit(cache=True, inline="always")

@@ -56,7 +56,6 @@ from plugins.methods._common import (
     row_dot,
     separation,
     store_rates,
-    trust,
 )
 from plugins.methods.gsph.base import GSPHMethod, GSPHParams, axis_component
 
@@ -73,7 +72,6 @@ def pairwise_gradients(x, v, m, rho, p, h, offsets, indices, box, grad, corr, li
     n, d = x.shape
     for i in numba.prange(n):
         e00 = e01 = e02 = e10 = e11 = e12 = e20 = e21 = e22 = 0.0
-        a0 = a1 = a2 = 0.0
         for f in range(grad.shape[1]):
             for b in range(d):
                 grad[i, f, b] = 0.0
@@ -85,7 +83,6 @@ def pairwise_gradients(x, v, m, rho, p, h, offsets, indices, box, grad, corr, li
                 continue
             f = -m[k] / rho[k] * DW(r, 0.5 * (h[i] + h[k])) / r  # V_k grad_i W_ik = f (r_k - r_i)
             g0, g1, g2 = f * s0, f * s1, f * s2
-            a0, a1, a2 = a0 + g0, a1 + g1, a2 + g2
             e00 += s0 * g0
             e01 += s0 * g1
             e02 += s0 * g2
@@ -107,7 +104,6 @@ def pairwise_gradients(x, v, m, rho, p, h, offsets, indices, box, grad, corr, li
             if d > 2:
                 corr[i, 0, 2], corr[i, 1, 2], corr[i, 2, 0], corr[i, 2, 1], corr[i, 2, 2] = e02, e12, e20, e21, e22
             invert(corr, i, d)
-            trust(corr, i, d, h[i] * math.sqrt(a0 * a0 + a1 * a1 + a2 * a2))
 
 
 @numba.njit(cache=True, inline="always")
@@ -276,7 +272,7 @@ class GSPHPairwise(GSPHMethod):
     #: second order in time for a second-order method; on Sod it matches Euler's error at
     #: equal cost (cfl 0.6 against 0.3), and gravity sources need it (docs/theory.md)
     default_integrator = "predictor-corrector"
-    #: converges on Sod and sod-2d where the cubic spline stalls (docs/discretisation.md)
+    #: converges on Sod where the cubic spline stalls (docs/discretisation.md)
     default_kernel = "quintic-spline"
 
     def constants(self):

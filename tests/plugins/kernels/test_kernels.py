@@ -92,3 +92,20 @@ def test_method_without_config_uses_the_kernel_eta():
 def test_eta_outside_the_range_is_a_config_error():
     with pytest.raises(ValueError, match=r"method.eta = 1 is outside the eta_range \[1.3, 2.4\] of kernel 'wendland-c6'"):
         RunConfig.load({"problem": {"name": "sod"}, "method": {"name": "av-sph", "eta": 1.0}, "kernel": "wendland-c6"})
+
+
+@pytest.mark.parametrize("method,problem,expected", [
+    ("gsph-pairwise", "sod", "quintic-spline"), ("av-sph", "sod-2d", "quintic-spline"),
+    ("gsph-method2", "sod", "cubic-spline"), ("gsph-pairwise", "black-hole", "cubic-spline")])
+def test_default_kernel_is_the_problems_else_the_methods(method, problem, expected):
+    """Methods declare ``default_kernel``; a problem sized for one kernel (black-hole) overrides it."""
+    cfg = RunConfig.load({"problem": {"name": problem}, "method": {"name": method}})
+    assert cfg.kernel["name"] == expected
+    assert cfg.method["eta"] == kernel(expected).eta[get_component("problem", problem).dimension]
+
+
+def test_kernel_wider_than_the_problem_allows_is_a_config_error():
+    with pytest.raises(ValueError, match=r"kernel 'quintic-spline' has a support of 3 h; problem 'black-hole' "
+                                         r"is sized for at most 2 h"):
+        RunConfig.load({"problem": {"name": "black-hole"}, "method": {"name": "gsph-pairwise"},
+                        "kernel": "quintic-spline"})

@@ -85,3 +85,4 @@ def test_kernel_gradient_factor_is_removed_on_a_1d_lattice(name):
     corr, _ = method.correction(state)
     middle = corr[n // 2 - 4:n // 2 + 4, 0, 0]
     assert np.allclose(1.0 / middle, 1.0223765432098761, rtol=1e-6)
+
