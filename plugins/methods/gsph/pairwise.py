@@ -272,6 +272,8 @@ class GSPHPairwise(GSPHMethod):
     #: second order in time for a second-order method; on Sod it matches Euler's error at
     #: equal cost (cfl 0.6 against 0.3), and gravity sources need it (docs/theory.md)
     default_integrator = "predictor-corrector"
+    #: converges on Sod where the cubic spline stalls (docs/discretisation.md)
+    default_kernel = "quintic-spline"
 
     def constants(self):
         return {"LIMITER": LIMITERS[self.params.limiter]}
