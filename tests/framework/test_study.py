@@ -395,12 +395,12 @@ def test_report_of_a_study_where_nothing_completed(tmp_path):
 
 def test_two_dimensional_variants_get_bin_mean_profiles_along_x():
     ds = compare({"study": {"grid": 20},
-                  "base": {"problem": {"name": "sod-2d", "preset": "standard", "n_particles": 40, "rows": 12,
+                  "base": {"problem": {"name": "sod-2d", "preset": "standard", "n_particles": 40, "rows": 24,
                                        "arrangement": "rows"},
                            "method": "av-sph", "run": {"snapshots": 1, "t_end": 0.05}},
                   "matrix": {"problem.n_particles": [40]}})
     assert list(ds["status"].values) == ["completed"] and ds.attrs["dimension"] == 2
-    assert ds["particle_position"].shape == (1, 40 * 12, 2) and list(ds["axis"].values) == ["x", "y"]
+    assert ds["particle_position"].shape == (1, 40 * 24, 2) and list(ds["axis"].values) == ["x", "y"]
     rho, exact = ds["density"].values[0], ds["exact_density"].values[0]
     assert np.isfinite(rho).all()
     x = ds["x"].values

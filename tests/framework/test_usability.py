@@ -241,7 +241,7 @@ def runs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("runs")
     cases = {"sod": {"problem": {"name": "sod", "preset": "standard", "n_particles": 60}, "method": "av-sph",
                      "run": {"t_end": 0.05, "snapshots": 3}},
-             "sod-2d": {"problem": {"name": "sod-2d", "preset": "standard", "n_particles": 40, "rows": 12},
+             "sod-2d": {"problem": {"name": "sod-2d", "preset": "standard", "n_particles": 40, "rows": 24},
                         "method": "av-sph", "run": {"t_end": 0.02, "snapshots": 2}}}
     paths = {}
     for name, cfg in cases.items():
