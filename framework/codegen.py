@@ -12,10 +12,12 @@ plain Python function whose component calls use placeholder globals (``W``, ``DW
     def derivatives(...): <the loop's source>
 
 into the cache folder (``$GSPH_CACHE_DIR``, default ``~/.cache/gsph/jit``). Its file
-name is a hash of its text, which embeds a hash of the source files it depends on (the
-loops' modules, the bound components' modules, the modules of the helpers the loops
-call), so an edited component never loads a stale compiled loop. (A helper's own
-imports are not followed: keep jitted helpers in the modules the loops import from.)
+name is a hash of its text, which embeds :func:`framework.jitcache.sources_hash` of the
+loops' and the bound components' modules (their files and every gsph or same-package
+module they import, transitively), so an edited component or helper never loads a
+stale compiled loop; numba's own cache entries carry the same kind of stamp. A
+generated file whose text is not what it should be (truncated, edited) is reported,
+written again and reloaded.
 """
 
 from __future__ import annotations
@@ -31,14 +33,18 @@ import sys
 import tempfile
 import textwrap
 import types
+import warnings
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from framework import jitcache
+
+jitcache.install()
+
 _loaded: dict[str, types.ModuleType] = {}
 _bound: dict[tuple, types.ModuleType] = {}
-_file_hashes: dict[str, str] = {}
 
 
 @dataclass(frozen=True)
@@ -96,10 +102,11 @@ def bind(key: str, functions: Iterable[Callable], bindings: dict[str, Any],
         return _loaded[stem]
     path = cache_dir() / f"{stem}.py"
     if not path.exists():
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
+        _write(path, text)
+    elif path.read_bytes() != text.encode():
+        warnings.warn(f"generated module {path} does not hold its expected text (truncated or edited); "
+                      "writing it again", jitcache.CacheWarning, stacklevel=2)
+        _write(path, text)
     name = f"gsph_jit.{stem}"
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
@@ -107,6 +114,14 @@ def bind(key: str, functions: Iterable[Callable], bindings: dict[str, Any],
     spec.loader.exec_module(module)
     _loaded[stem] = _bound[memo] = module
     return module
+
+
+def _write(path: Path, text: str) -> None:
+    """Write atomically: a sibling temporary file renamed over ``path``."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
 
 
 def _binding_id(value):
@@ -120,9 +135,9 @@ def _module_text(key: str, functions: tuple[Callable, ...], bindings: dict[str, 
     generated = {f.__name__ for f in functions}
     imports: dict[str, str] = {}
     body: list[str] = []
-    depends: set[str] = set()
+    depends: set[tuple[str, str]] = {(__name__, __file__)}
     for f in functions:
-        depends.add(inspect.getsourcefile(f))
+        depends.add((f.__module__, inspect.getsourcefile(f)))
         for name in sorted(_global_names(f.__code__)):
             if name in bindings or name in generated or name in imports:
                 continue
@@ -132,7 +147,6 @@ def _module_text(key: str, functions: tuple[Callable, ...], bindings: dict[str, 
                     imports[name] = f"import {obj.__name__} as {name}"
                 else:
                     imports[name] = f"from {f.__module__} import {name}"
-                    depends.add(_source_file(obj))
             elif not hasattr(builtins, name):
                 raise NameError(f"loop {f.__qualname__} uses {name!r}, which is neither a global "
                                 f"of {f.__module__} nor bound ({sorted(bindings)})")
@@ -145,8 +159,8 @@ def _module_text(key: str, functions: tuple[Callable, ...], bindings: dict[str, 
             continue
         jf = value if isinstance(value, JitFunction) else JitFunction(value)
         py = getattr(jf.function, "py_func", jf.function)
-        depends.add(_source_file(jf.function))
         module, attr = py.__module__, py.__name__
+        depends.add((module, inspect.getsourcefile(py)))
         if getattr(sys.modules.get(module), attr, None) is not jf.function:
             raise ValueError(f"{name} must be bound to a module-level numba function; "
                              f"{module}.{attr} is not it (closures cannot be cached)")
@@ -173,27 +187,9 @@ def _global_names(code: types.CodeType) -> set[str]:
     return names
 
 
-def _source_file(obj) -> str | None:
-    """The file defining a function or numba dispatcher (None for other objects)."""
-    py = getattr(obj, "py_func", obj)
-    if not callable(py):
-        return None
-    try:
-        return inspect.getsourcefile(py)
-    except TypeError:
-        return None
-
-
-def _sources_hash(files: set[str | None]) -> str:
-    """Hash of the files a generated module depends on (the loops' modules, the bound
-    components' modules and the modules of the helpers the loops call, one level deep),
-    plus this file and the numba version."""
+def _sources_hash(depends: set[tuple[str, str]]) -> str:
+    """:func:`framework.jitcache.sources_hash` of the modules a generated module depends on,
+    with the numba version."""
     import numba  # noqa: PLC0415
 
-    files = {f for f in files if f} | {__file__}
-    h = hashlib.sha256(numba.__version__.encode())
-    for name in sorted(files):
-        if name not in _file_hashes:
-            _file_hashes[name] = hashlib.sha256(Path(name).read_bytes()).hexdigest()
-        h.update(_file_hashes[name].encode())
-    return h.hexdigest()[:16]
+    return hashlib.sha256(f"{numba.__version__} {jitcache.sources_hash(depends)}".encode()).hexdigest()[:16]

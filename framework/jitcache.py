@@ -1,0 +1,195 @@
+"""Key numba's disk cache on every project module a cached function depends on, and rebuild unreadable entries.
+
+numba checks a cached function against a hash of the one file that defines it, so an
+edit to a jitted helper in another module (a ``git checkout``, a plugin update) left
+the caller's old machine code in use. :func:`install` (run when :mod:`framework.codegen`
+is imported, i.e. before any component module defines its jitted functions) puts a
+locator in front of numba's that keeps numba's cache folder but stamps each entry with
+:func:`sources_hash` of the defining module: its file and, transitively, every module
+it imports at module level from gsph's packages (``framework``, ``plugins``,
+``problems``) or from its own top-level package (a plugin's). Standard-library and
+third-party modules (numpy, numba, ...) are not followed. A cache file that cannot be
+read (truncated, garbage) is reported in a :class:`CacheWarning` naming it, deleted,
+and compiled again; numba writes its files atomically (a sibling, then ``os.replace``).
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+import importlib.machinery
+import os
+import sys
+import warnings
+from collections.abc import Iterable
+from pathlib import Path
+
+#: gsph's own top-level packages: followed from every module
+PROJECT_PACKAGES = ("framework", "plugins", "problems")
+
+_imports: dict[tuple, tuple[tuple[int, str, tuple[str, ...]], ...]] = {}
+_digests: dict[tuple, str] = {}
+_files: dict[str, str | None] = {}
+
+
+class CacheWarning(UserWarning):
+    """A compiled-cache file was unreadable; it was deleted and is being rebuilt."""
+
+
+def sources_hash(modules: Iterable[tuple[str, str]]) -> str:
+    """Hash of the source files of ``modules`` (``(name, file)`` pairs) and of the modules
+    they import, transitively, from gsph's packages or from their own top-level package."""
+    files: set[str] = set()
+    for name, file in modules:
+        files |= _closure(name, file)
+    h = hashlib.sha256()
+    for file in sorted(files):
+        h.update(file.encode() + b"\0" + _digest(file).encode())
+    return h.hexdigest()[:16]
+
+
+def _closure(name: str, file: str) -> set[str]:
+    allowed = set(PROJECT_PACKAGES) | {name.partition(".")[0]}
+    seen, todo = {file}, [(name, file)]
+    while todo:
+        name, file = todo.pop()
+        package = name if Path(file).name == "__init__.py" else name.rpartition(".")[0]
+        for target in _imported_modules(file, package):
+            if target.partition(".")[0] not in allowed:
+                continue
+            found = _module_file(target)
+            if found is not None and found not in seen:
+                seen.add(found)
+                todo.append((target, found))
+    return seen
+
+
+def _stat_key(file: str) -> tuple:
+    st = os.stat(file)
+    return file, st.st_mtime_ns, st.st_size
+
+
+def _digest(file: str) -> str:
+    key = _stat_key(file)
+    if key not in _digests:
+        _digests[key] = hashlib.sha256(Path(file).read_bytes()).hexdigest()
+    return _digests[key]
+
+
+def _imported_modules(file: str, package: str) -> list[str]:
+    """Absolute names of the modules ``file`` imports at module level (for ``from m import
+    a``: ``m`` and ``m.a``, which may be a submodule)."""
+    key = _stat_key(file)
+    if key not in _imports:
+        found = []
+        pending = list(ast.parse(Path(file).read_bytes(), file).body)
+        while pending:
+            node = pending.pop()
+            if isinstance(node, ast.Import):
+                found += [(0, alias.name, ()) for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                found.append((node.level, node.module or "", tuple(a.name for a in node.names)))
+            elif isinstance(node, (ast.If, ast.Try, ast.With)):  # module-level blocks, not functions
+                for field in ("body", "orelse", "finalbody", "handlers"):
+                    pending += getattr(node, field, [])
+            elif isinstance(node, ast.ExceptHandler):
+                pending += node.body
+        _imports[key] = tuple(found)
+    names = []
+    for level, module, attrs in _imports[key]:
+        if level:
+            base = package.split(".")[: len(package.split(".")) - level + 1]
+            module = ".".join(base + ([module] if module else []))
+        names.append(module)
+        names += [f"{module}.{a}" for a in attrs if a != "*"]
+    return names
+
+
+def _module_file(name: str) -> str | None:
+    """The source file of module ``name``, found without importing it (None if there is none)."""
+    if name not in _files:
+        module = sys.modules.get(name)
+        file = getattr(module, "__file__", None) if module is not None else None
+        if file is None:
+            path, spec = None, None
+            parts = name.split(".")
+            for i in range(len(parts)):
+                spec = importlib.machinery.PathFinder.find_spec(".".join(parts[: i + 1]), path)
+                if spec is None or (i + 1 < len(parts) and not spec.submodule_search_locations):
+                    spec = None
+                    break
+                path = spec.submodule_search_locations
+            file = spec.origin if spec is not None else None
+        _files[name] = file if file and file.endswith(".py") and os.path.isfile(file) else None
+    return _files[name]
+
+
+def install() -> None:
+    """Put the sources-hash locator first and the unreadable-file recovery into numba's cache (once)."""
+    from numba.core import caching  # noqa: PLC0415 (numba is heavy; imported with the loops only)
+
+    locators = caching.CacheImpl._locator_classes  # noqa: SLF001
+    if locators and getattr(locators[0], "gsph", False):
+        return
+
+    class SourcesLocator(caching._CacheLocator):  # noqa: SLF001
+        """numba's own locator for the function, stamped with :func:`sources_hash`."""
+
+        gsph = True
+        defaults = tuple(locators)
+
+        def __init__(self, inner, stamp):
+            self._inner, self._stamp = inner, stamp
+
+        def ensure_cache_path(self):
+            self._inner.ensure_cache_path()
+
+        def get_cache_path(self):
+            return self._inner.get_cache_path()
+
+        def get_disambiguator(self):
+            return self._inner.get_disambiguator()
+
+        def get_source_stamp(self):
+            return self._stamp
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            for other in cls.defaults:
+                inner = other.from_function(py_func, py_file)
+                if inner is not None:
+                    break
+            else:
+                return None
+            if not (py_file.endswith(".py") and os.path.isfile(py_file)):
+                return inner
+            return cls(inner, sources_hash([(py_func.__module__, py_file)]))
+
+    locators.insert(0, SourcesLocator)
+    files = caching.IndexDataCacheFile
+    load_index, load_data = files._load_index, files._load_data  # noqa: SLF001
+
+    def _load_index(self):
+        try:
+            return load_index(self)
+        except Exception as exc:  # noqa: BLE001 (any unreadable index is rebuilt)
+            _discard(self._index_path, exc)
+            return {}
+
+    def _load_data(self, name):
+        try:
+            return load_data(self, name)
+        except OSError:
+            raise
+        except Exception as exc:  # noqa: BLE001 (any unreadable entry is compiled again)
+            _discard(self._data_path(name), exc)
+            return None
+
+    files._load_index, files._load_data = _load_index, _load_data  # noqa: SLF001
+
+
+def _discard(path: str | os.PathLike, exc: BaseException) -> None:
+    """Warn about an unreadable cache file and delete it."""
+    warnings.warn(f"unreadable compiled-cache file {path} ({type(exc).__name__}: {exc}); "
+                  "deleted, compiling again", CacheWarning, stacklevel=3)
+    Path(path).unlink(missing_ok=True)
