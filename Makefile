@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	mkdir -p out
-	$(BIN)/gsph compare studies/sod_demo.toml -o out/sod_demo.nc --png out/sod_demo.png
+	$(BIN)/gsph compare studies/sod_demo.toml -o out/sod_demo.nc --png out/sod_demo.png --overwrite
 	$(BIN)/gsph report out/sod_demo.nc
 
 test: $(STAMP)

@@ -1,7 +1,8 @@
 """Command line: ``gsph run | list | compare | report | plot | bench``.
 
-Bad input (unreadable file, invalid config, unwritable output) prints one line to
-stderr and exits with code 2, before anything is written.
+Bad input (unreadable file, invalid config, unwritable output, an existing output without
+``--overwrite``, an output another run is writing) prints one line to stderr and exits
+with code 2, before anything is written.
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ def _parser() -> argparse.ArgumentParser:
                    "snapshot (writes OUT.nc, or -o)")
     r.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a config value, e.g. --set method.axes=eigen (repeatable)")
+    r.add_argument("--overwrite", action="store_true", help="replace an existing output (a netCDF file; "
+                   "also [run] overwrite = true)")
     r.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar (default: only on a terminal)")
     sub.add_parser("list", help="list registered components with their descriptions and plugins")
@@ -76,7 +79,7 @@ def _load_config(path: str, overrides: list[str]):
 
 
 def _run(args) -> int:
-    from framework.output import SnapshotWriter, check_output_path  # noqa: PLC0415
+    from framework.output import SnapshotWriter  # noqa: PLC0415
     from framework.scheduler import Simulation  # noqa: PLC0415
 
     if (args.config is None) == (args.resume is None):
@@ -84,11 +87,15 @@ def _run(args) -> int:
     if args.resume:
         out = args.output or args.resume
         sim = _resume(args.resume, args.overrides, out)
+        overwrite = args.overwrite or Path(out).resolve() == Path(args.resume).resolve()
+        hint = "pass --overwrite"
     else:
         cfg = _load_config(args.config, args.overrides)
         out = args.output or cfg.run.output or str(Path(args.config).with_suffix(".nc"))
-        sim = Simulation(cfg, writer=SnapshotWriter(_checked(out, check_output_path)))
-    ds = sim.run(progress=args.progress)
+        sim = _checked_simulation(lambda: Simulation(cfg, writer=SnapshotWriter(out)))
+        overwrite, hint = args.overwrite or cfg.run.overwrite, "pass --overwrite or set [run] overwrite = true"
+    with _claim(out, overwrite, hint + " to replace it"):
+        ds = sim.run(progress=args.progress)
     status = ds.attrs["status"]
     print(f"{status}: {sim.step} steps to t = {sim.t:.6g} in {sim.wall_time:.2f} s -> {out}")
     if status != "completed":
@@ -105,17 +112,46 @@ def _checked(path: str, check) -> str:
     return path
 
 
+def _claim(path: str, overwrite: bool, hint: str):
+    """The lock of a writable output path that may be (re)written: refuses a path another run
+    holds, a non-netCDF or read-only file, and an existing file unless ``overwrite``."""
+    from framework.output import OutputLock, check_output_path, check_replaceable  # noqa: PLC0415
+
+    _checked(path, check_output_path)
+    lock = OutputLock(path)
+    try:
+        lock.acquire()
+        check_replaceable(path, overwrite)
+    except FileExistsError as exc:
+        lock.release()
+        raise CLIError(f"{exc}; {hint}") from None
+    except OSError as exc:
+        lock.release()
+        raise CLIError(str(exc)) from None
+    return lock
+
+
+def _checked_simulation(make):
+    """A Simulation from ``make()``, whose up-front checks (memory, step count) are bad input."""
+    from framework.scheduler import UpFrontCheckError  # noqa: PLC0415
+
+    try:
+        return make()
+    except UpFrontCheckError as exc:
+        raise CLIError(str(exc)) from None
+
+
 def _resume(path: str, overrides: list[str], out: str):
     from pydantic import ValidationError  # noqa: PLC0415
 
     from framework.config import ConfigError, describe_validation_error  # noqa: PLC0415
-    from framework.output import SnapshotWriter, check_output_path  # noqa: PLC0415
+    from framework.output import SnapshotWriter  # noqa: PLC0415
     from framework.scheduler import Simulation  # noqa: PLC0415
 
     if not Path(path).is_file():
         raise CLIError(f"cannot resume: {path} does not exist")
     try:
-        return Simulation.resume(path, overrides, writer=SnapshotWriter(_checked(out, check_output_path)))
+        return _checked_simulation(lambda: Simulation.resume(path, overrides, writer=SnapshotWriter(out)))
     except ValidationError as exc:
         raise CLIError(describe_validation_error(exc)) from None
     except (ConfigError, ValueError, KeyError, OSError) as exc:
@@ -166,6 +202,7 @@ def _add_study_commands(sub) -> None:
                    help="override a study value, e.g. --set base.run.cfl=0.2 or "
                    "--set 'matrix.problem.n_particles=[100,200]' (repeatable)")
     c.add_argument("--png", metavar="PATH", help="also draw the report figure to PATH")
+    c.add_argument("--overwrite", action="store_true", help="replace an existing output (a netCDF file)")
     c.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar over variants (default: only on a terminal)")
     _add_figure_options(c)
@@ -201,7 +238,7 @@ def _figure(ds, png: str, args) -> None:
 
 def _compare(args) -> int:
     from framework.config import ConfigError  # noqa: PLC0415
-    from framework.output import check_output_path, write_netcdf  # noqa: PLC0415
+    from framework.output import write_netcdf  # noqa: PLC0415
     from framework.study import StudyConfig, compare, table  # noqa: PLC0415
 
     try:
@@ -209,7 +246,7 @@ def _compare(args) -> int:
     except ConfigError as exc:
         raise CLIError(str(exc)) from None
     out = args.output or study.study.output or str(Path(args.study).with_suffix(".nc"))
-    _checked(out, check_output_path)
+    _claim(out, args.overwrite, "pass --overwrite to replace it").release()
     _check_plotting(args.png)
     if args.workers or args.scheduler:
         try:

@@ -36,6 +36,7 @@ class RunSection(NumbersOnly):
     snapshots: int | list[float] = Field(11, description="count (evenly spaced, 0 and t_end "
                                          "included) or explicit times")
     output: str | None = Field(None, description="netCDF path written by `gsph run`")
+    overwrite: bool = Field(False, description="let `gsph run` replace an existing output (a netCDF file)")
     max_steps: int = Field(10_000_000, gt=0, description="stop with status failed beyond this")
     progress: bool | None = Field(None, description="progress bar; default: on a terminal only")
     threads: int | None = Field(None, ge=1, description="numba threads; default: 1 below "

@@ -1,9 +1,15 @@
-"""Run output as an xarray Dataset (schema: docs/user-guide.md, Output) and atomic netCDF4 I/O."""
+"""Run output as an xarray Dataset (schema: docs/user-guide.md, Output) and atomic netCDF4 I/O.
+
+An output path is owned by one run (:class:`OutputLock`) and an existing file is replaced
+only when asked, and only if it is a netCDF/HDF5 file (:func:`check_replaceable`).
+"""
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
+import socket
 import tempfile
 import time
 from importlib import metadata
@@ -148,6 +154,74 @@ def check_output_path(path: str | Path) -> Path:
     if path.exists() and path.is_dir():
         raise OSError(f"output path is a directory: {path}")
     return path
+
+
+#: leading bytes of netCDF classic/64-bit/CDF-5 and of HDF5 (netCDF-4) files
+FILE_SIGNATURES = (b"CDF\x01", b"CDF\x02", b"CDF\x05", b"\x89HDF\r\n\x1a\n")
+
+
+def check_replaceable(path: str | Path, overwrite: bool) -> None:
+    """Refuse to replace an existing ``path`` that is not a netCDF/HDF5 file (by its leading
+    bytes) or is read-only (OSError), or any existing one unless ``overwrite`` (FileExistsError)."""
+    path = Path(path)
+    if not path.exists():
+        return
+    with open(path, "rb") as fh:
+        head = fh.read(8)
+    if not head.startswith(FILE_SIGNATURES):
+        raise OSError(f"refusing to replace {path}: it exists and is not a netCDF/HDF5 file")
+    if not os.access(path, os.W_OK):
+        raise OSError(f"refusing to replace {path}: it is read-only")
+    if not overwrite:
+        raise FileExistsError(f"output {path} exists")
+
+
+class OutputBusyError(OSError):
+    """Another run holds the lock of this output path."""
+
+
+class OutputLock:
+    """Exclusive ownership of an output path for a run's lifetime: ``flock`` on the sibling
+    ``<path>.lock``, which holds the owner's pid and host; released (and removed) on exit."""
+
+    def __init__(self, path: str | Path):
+        self.output = Path(path)
+        self.path = self.output.with_name(self.output.name + ".lock")
+        self._fd: int | None = None
+
+    def acquire(self) -> OutputLock:
+        while True:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                owner = os.read(fd, 256).decode(errors="replace").split()
+                os.close(fd)
+                pid, host = (owner + ["unknown", "unknown"])[:2]
+                raise OutputBusyError(f"output {self.output} is being written by another run (pid {pid} on "
+                                      f"{host}); wait for it to finish or choose another output") from None
+            try:
+                if os.stat(self.path).st_ino == os.fstat(fd).st_ino:  # not removed by its last owner meanwhile
+                    break
+            except FileNotFoundError:
+                pass
+            os.close(fd)
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()} {socket.gethostname()}\n".encode())
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        if self._fd is not None:
+            self.path.unlink(missing_ok=True)
+            os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self) -> OutputLock:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
 
 
 class SnapshotWriter:

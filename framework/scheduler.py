@@ -4,8 +4,11 @@ Per step: ``dt`` from the method's limit (times cfl) or fixed, clipped to land o
 snapshot times; the integrator advances the evolved fields (calling refresh +
 derivatives + sources for its intermediate stages); the state is refreshed, guarded,
 measured, and snapshotted when a snapshot time is reached. With a writer, every
-snapshot is on disk as soon as it is taken, so a failure or Ctrl-C loses nothing
-already computed and ``Simulation.resume`` continues from the last snapshot.
+snapshot is on disk as soon as it is taken, so a failure, Ctrl-C, SIGTERM or SIGHUP
+loses nothing already computed and ``Simulation.resume`` continues from the last
+snapshot. Before anything is allocated, a run whose arrays cannot fit in the available
+memory or whose fixed ``dt`` needs more than ``max_steps`` steps is refused
+(:class:`UpFrontCheckError`).
 """
 
 from __future__ import annotations
@@ -13,7 +16,9 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import os
 import signal
+import socket
 import sys
 import threading
 import time
@@ -28,6 +33,10 @@ from framework import metrics
 from framework.components import Problem
 from framework.config import RunConfig
 from framework.output import SNAPSHOT_FIELDS, build_dataset, package_versions
+
+
+class UpFrontCheckError(ValueError):
+    """A run that cannot finish, found before it allocates anything; the message names the limit."""
 
 
 class NumericalInstabilityError(RuntimeError):
@@ -141,6 +150,25 @@ class Simulation:
         from framework.registry import get_plugin_manager  # noqa: PLC0415
 
         self.hook = get_plugin_manager().hook
+        self.started = ""
+        self._signals = _StopSignals()
+        self._check_up_front()
+
+    def _check_up_front(self) -> None:
+        """Refuse a fixed ``dt`` that needs more than ``max_steps`` steps, and a particle
+        count whose arrays (:func:`memory_estimate`) exceed the available memory."""
+        cfg = self.config.run
+        if cfg.dt is not None and self.t_end / cfg.dt > cfg.max_steps:
+            raise UpFrontCheckError(f"t_end / dt = {self.t_end:g} / {cfg.dt:g} = {self.t_end / cfg.dt:.4g} steps "
+                                    f"exceeds max_steps = {cfg.max_steps}")
+        n = getattr(self.problem.params, "n_particles", None)
+        available = available_memory()
+        if isinstance(n, int) and available is not None:
+            need = memory_estimate(n, self.dimension, len(self.snapshot_times))
+            if need > available:
+                raise UpFrontCheckError(f"n_particles = {n:.4g} needs about {need / 2**30:.3g} GiB "
+                                        f"(state, rates and {len(self.snapshot_times)} snapshots), more than "
+                                        f"the {available / 2**30:.3g} GiB of memory available")
 
     @classmethod
     def resume(cls, path: str | Path, overrides: list[str] | None = None, writer=None) -> Simulation:
@@ -232,8 +260,9 @@ class Simulation:
     def run(self, progress: bool | None = None):
         """Run to t_end (or until stopped) and return the Dataset; see the module docstring."""
         threads_before = numba.get_num_threads()
-        with _deferred_sigint() as interrupted:
-            self._interrupted = interrupted
+        self.started = datetime.now(UTC).isoformat()
+        with _stop_signals() as signals:
+            self._signals = signals
             try:
                 return self._run(progress)
             finally:
@@ -256,8 +285,9 @@ class Simulation:
         except NumericalInstabilityError as exc:
             self.status, self.message = "failed", str(exc)
         except KeyboardInterrupt:
-            self.status, self.message = "interrupted", f"interrupted at step {self.step}, t = {self.t:.6g}"
-        except (RuntimeError, ValueError, FloatingPointError, ZeroDivisionError) as exc:
+            by = f" by {signal.Signals(self._signals.received).name}" if self._signals.received else ""
+            self.status, self.message = "interrupted", f"interrupted at step {self.step}, t = {self.t:.6g}{by}"
+        except Exception as exc:  # noqa: BLE001 (any failure is recorded in the output)
             self.status, self.message = "failed", f"{type(exc).__name__}: {exc}"
         finally:
             if bar is not None:
@@ -279,7 +309,8 @@ class Simulation:
         """Steps from the current time to t_end, each followed by the snapshots it reached."""
         cfg = self.config.run
         self._guard()
-        dt_limit = self.rates()
+        with self._signals.abortable():
+            dt_limit = self.rates()
         dt_first = None
         while self.t < self.t_end * (1 - 1e-12):
             if self.step >= cfg.max_steps:
@@ -298,7 +329,8 @@ class Simulation:
                 bar.update(dt)
             if self._first_step_end is None:
                 self._first_step_end = time.perf_counter()
-            dt_limit = self.rates()
+            with self._signals.abortable():
+                dt_limit = self.rates()
 
     def _step(self, dt: float, target: float) -> float:
         """One step of ``dt``, shortened to end on ``target``: advance, refresh, the problem's
@@ -306,7 +338,8 @@ class Simulation:
         if self.t + dt * (1 + 1e-9) >= target:
             dt = target - self.t
         self.hook.gsph_before_step(simulation=self)
-        self.integrator.advance(self.state, dt, self.method.evolved, self._stage)
+        with self._signals.abortable():
+            self.integrator.advance(self.state, dt, self.method.evolved, self._stage)
         self.t = target if self.t + dt >= target else self.t + dt
         self.step += 1
         self._reorder()
@@ -316,7 +349,7 @@ class Simulation:
             self.method.refresh(self.state)
         n_floored = self._guard()
         self._record(dt, n_floored)
-        if self._interrupted():  # Ctrl-C takes effect here, between consistent steps
+        if self._signals.received:  # a stop signal takes effect here, between consistent steps
             raise KeyboardInterrupt
         self.hook.gsph_after_step(simulation=self)
         return dt
@@ -442,7 +475,8 @@ class Simulation:
                  "config": cfg.to_json(), "created": datetime.now(UTC).isoformat(),
                  "steps": self.step, "final_time": self.t,
                  "wall_time": self.wall_time, "startup_time": self.startup_time, "loop_time": self.loop_time,
-                 "numba_threads": numba.get_num_threads()}
+                 "numba_threads": numba.get_num_threads(),
+                 "pid": os.getpid(), "host": socket.gethostname(), "started": self.started}
         for kind in ("problem", "method", "riemann", "kernel", "integrator"):
             comp = getattr(self, kind)
             attrs[kind], attrs[f"{kind}_description"] = ("none", "") if comp is None else (comp.name, comp.description)
@@ -464,25 +498,69 @@ class Simulation:
         return ds
 
 
-@contextlib.contextmanager
-def _deferred_sigint():
-    """Defer the first Ctrl-C to the end of the current step (the second one is immediate),
-    so an interrupted run never leaves half-updated state or records behind."""
-    flag = []
-    if threading.current_thread() is not threading.main_thread():
-        yield lambda: False
-        return
+#: signals that stop a run like Ctrl-C
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
-    def handler(signum, frame):
-        if flag:
+
+class _StopSignals:
+    """The first stop signal ends the run after the current step; a later one ends the
+    step's computation at once, and is ignored anywhere else (records, writes, shutdown),
+    so the output is always consistent."""
+
+    def __init__(self):
+        self.received = 0
+        self._abortable = False
+
+    def handler(self, signum, frame):
+        if not self.received:
+            self.received = signum
+        elif self._abortable:
+            self._abortable = False
             raise KeyboardInterrupt
-        flag.append(signum)
 
-    previous = signal.signal(signal.SIGINT, handler)
+    @contextlib.contextmanager
+    def abortable(self):
+        self._abortable = True
+        try:
+            yield
+        finally:
+            self._abortable = False
+
+
+@contextlib.contextmanager
+def _stop_signals():
+    """Handle :data:`STOP_SIGNALS` while the run lasts (in the main thread only)."""
+    signals = _StopSignals()
+    if threading.current_thread() is not threading.main_thread():
+        yield signals
+        return
+    previous = {sig: signal.signal(sig, signals.handler) for sig in STOP_SIGNALS}
     try:
-        yield lambda: bool(flag)
+        yield signals
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def memory_estimate(n_particles: int, dimension: int, n_snapshots: int) -> int:
+    """Bytes a run of ``n_particles`` needs at least: every particle field (float64, vectors
+    with ``dimension`` components), the rates of the evolved ones, and the snapshot copies."""
+    from framework.particles import FIELDS  # noqa: PLC0415 (scheduler imports stay light)
+
+    per_particle = sum(dimension if kind == "vector" else 1 for kind, *_ in FIELDS.values())
+    return 8 * n_particles * per_particle * (2 + n_snapshots)
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available now (MemAvailable of /proc/meminfo, else free pages), or None."""
+    with contextlib.suppress(OSError, ValueError):
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    return None
 
 
 def _progress_bar(total: float, start: float, enabled: bool | None):
