@@ -39,27 +39,28 @@ class CacheWarning(UserWarning):
 def sources_hash(modules: Iterable[tuple[str, str]]) -> str:
     """Hash of the source files of ``modules`` (``(name, file)`` pairs) and of the modules
     they import, transitively, from gsph's packages or from their own top-level package."""
-    files: set[str] = set()
+    found: dict[str, str] = {}
     for name, file in modules:
-        files |= _closure(name, file)
+        found.update(_closure(name, file))
     h = hashlib.sha256()
-    for file in sorted(files):
-        h.update(file.encode() + b"\0" + _digest(file).encode())
+    for name in sorted(found):  # names and contents, not paths: a moved cache stays valid
+        h.update(f"{name} {_digest(found[name])}\n".encode())
     return h.hexdigest()[:16]
 
 
-def _closure(name: str, file: str) -> set[str]:
+def _closure(name: str, file: str) -> dict[str, str]:
+    """Module name -> file for ``name`` and the modules it imports, transitively."""
     allowed = set(PROJECT_PACKAGES) | {name.partition(".")[0]}
-    seen, todo = {file}, [(name, file)]
+    seen, todo = {name: file}, [(name, file)]
     while todo:
         name, file = todo.pop()
         package = name if Path(file).name == "__init__.py" else name.rpartition(".")[0]
         for target in _imported_modules(file, package):
-            if target.partition(".")[0] not in allowed:
+            if target in seen or target.partition(".")[0] not in allowed:
                 continue
             found = _module_file(target)
-            if found is not None and found not in seen:
-                seen.add(found)
+            if found is not None:
+                seen[target] = found
                 todo.append((target, found))
     return seen
 

@@ -170,7 +170,7 @@ def check_replaceable(path: str | Path, overwrite: bool) -> None:
         head = fh.read(8)
     if not head.startswith(FILE_SIGNATURES):
         raise OSError(f"refusing to replace {path}: it exists and is not a netCDF/HDF5 file")
-    if not os.access(path, os.W_OK):
+    if not os.access(path, os.W_OK) or not path.stat().st_mode & 0o222:  # (root may write anything)
         raise OSError(f"refusing to replace {path}: it is read-only")
     if not overwrite:
         raise FileExistsError(f"output {path} exists")

@@ -1,7 +1,9 @@
 """Named 1D Riemann problems (data only): states are (rho, u, p), gamma = 1.4.
 
 Toro's tests 1-5 are those of Toro (2009), §4.3.3, on [0, 1] with x0 = 0.5 and his
-output times; his tabulated exact star values are checked in the tests. ``sod-paper`` is
+output times; his tabulated exact star values are checked in the tests. Test 5 runs on
+[-0.7, 1.25] instead: its boundary particles move with the end states (+19.6 and -6.2),
+and on [0, 1] they reached the shocked gas before t = 0.035. ``sod-paper`` is
 the shock tube of Molteni & Bilello (the paper's Figs. 3-4), ``sod-standard`` Sod's (1978).
 
 The extreme states of the stability matrix (docs/stability.md), also on [0, 1] with
@@ -57,7 +59,7 @@ STATES: dict[str, RiemannState] = {
         (1.0, 0.0, 0.01), (1.0, 0.0, 100.0), 0.5, (0.0, 1.0), 0.035,
         "Toro test 4 (right half of the Woodward-Colella blast wave): strong left shock"),
     "toro-5": RiemannState(
-        (5.99924, 19.5975, 460.894), (5.99242, -6.19633, 46.0950), 0.5, (0.0, 1.0), 0.035,
+        (5.99924, 19.5975, 460.894), (5.99242, -6.19633, 46.0950), 0.5, (-0.7, 1.25), 0.035,
         "Toro test 5: collision of the shocks of tests 3 and 4, three right-moving waves"),
     "vacuum-generating": RiemannState(
         (1.0, -4.0, 0.4), (1.0, 4.0, 0.4), 0.5, (0.0, 1.0), 0.1,

@@ -3,8 +3,10 @@ survive corrupt files, outputs that are never clobbered or shared, signals, up-f
 
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -143,3 +145,131 @@ def test_corrupt_cache_files_are_reported_and_rebuilt(warm, tmp_path):
     assert_same(load(out), warm["ref"])
     again = gsph_run(warm["cfg"], "-o", tmp_path / "again.nc", env={"GSPH_CACHE_DIR": str(jit)})
     assert again.returncode == 0 and "warning" not in again.stderr, again.stderr
+
+
+# -- 3. outputs are replaced only when asked, and only netCDF files ----------------------------
+def test_existing_output_is_replaced_only_with_overwrite(warm, tmp_path):
+    out = tmp_path / "out.nc"
+    shutil.copy(ROOT / "docs" / "examples" / "gsph-lucy" / "pyproject.toml", tmp_path / "victim.toml")
+    first = gsph_run(warm["cfg"], "-o", out, env=warm["env"])
+    assert first.returncode == 0, first.stderr
+    before = out.read_bytes()
+    again = gsph_run(warm["cfg"], "-o", out, env=warm["env"])
+    assert again.returncode == 2 and f"output {out} exists; pass --overwrite" in again.stderr, again.stderr
+    assert out.read_bytes() == before
+    for extra in (["--overwrite"], ["--set", "run.overwrite=true"]):
+        res = gsph_run(warm["cfg"], "-o", out, *extra, env=warm["env"])
+        assert res.returncode == 0, res.stderr
+    victim = tmp_path / "victim.toml"
+    text = victim.read_text()
+    res = gsph_run(warm["cfg"], "-o", victim, "--overwrite", env=warm["env"])
+    assert res.returncode == 2 and "is not a netCDF/HDF5 file" in res.stderr, res.stderr
+    assert victim.read_text() == text
+    out.chmod(0o444)
+    res = gsph_run(warm["cfg"], "-o", out, "--overwrite", env=warm["env"])
+    assert res.returncode == 2 and "read-only" in res.stderr, res.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.nc", "victim.toml"]  # no lock left behind
+
+
+# -- 4. one run per output file ---------------------------------------------------------------
+def start_long_run(warm, out, *extra):
+    """A run of ~10000 steps in the background; returns once its file exists."""
+    proc = subprocess.Popen([sys.executable, "-m", "framework.cli", "run", str(warm["cfg"]), "-o", str(out),
+                             "--set", "run.dt=2e-6", "--set", "run.snapshots=50", *extra], cwd=ROOT,
+                            env={**os.environ, **warm["env"]}, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    deadline = time.time() + 120
+    while not out.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    time.sleep(0.5)
+    assert proc.poll() is None, "the run finished before the test could use it"
+    return proc
+
+
+def test_second_run_on_the_same_output_exits_2(warm, tmp_path):
+    out = tmp_path / "shared.nc"
+    a = start_long_run(warm, out)
+    b = gsph_run(warm["cfg"], "-o", out, "--overwrite", env=warm["env"])
+    assert b.returncode == 2, b.stderr
+    assert f"output {out} is being written by another run (pid {a.pid} on " in b.stderr, b.stderr
+    _, err = a.communicate(timeout=300)
+    assert a.returncode == 0, err
+    ds = load(out)
+    assert ds.attrs["status"] == "completed" and ds.sizes["time"] == 50
+    assert not (tmp_path / "shared.nc.lock").exists()
+
+
+# -- 5. signals ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
+def test_sigterm_and_sighup_stop_like_sigint_and_resume_bitwise(warm, tmp_path, sig):
+    out, full = tmp_path / "stopped.nc", tmp_path / "full.nc"
+    proc = start_long_run(warm, out)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    ds = load(out)
+    assert ds.attrs["status"] == "interrupted" and ds.attrs["message"].endswith(f"by {sig.name}"), ds.attrs
+    assert 1 <= ds.sizes["time"] < 50
+    res = gsph_run("--resume", out, env=warm["env"])
+    assert res.returncode == 0, res.stderr
+    ref = gsph_run(warm["cfg"], "-o", full, "--set", "run.dt=2e-6", "--set", "run.snapshots=50", env=warm["env"])
+    assert ref.returncode == 0, ref.stderr
+    resumed = load(out)
+    assert resumed.attrs["status"] == "completed"
+    assert_same(resumed, load(full))
+
+
+def test_double_sigint_leaves_a_consistent_file_without_traceback(warm, tmp_path):
+    out = tmp_path / "twice.nc"
+    proc = start_long_run(warm, out)
+    proc.send_signal(signal.SIGINT)
+    time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    ds = load(out)
+    assert ds.attrs["status"] == "interrupted" and "SIGINT" in ds.attrs["message"]
+    assert np.all(np.isfinite(ds["density"].values))
+
+
+def test_any_exception_is_status_failed_and_a_running_file_names_its_process(tmp_path):
+    from framework.hookspecs import hookimpl
+    from framework.output import SnapshotWriter
+    from framework.registry import get_plugin_manager
+    from framework.scheduler import Simulation
+
+    out = tmp_path / "boom.nc"
+    seen = {}
+
+    class Boom:
+        @hookimpl
+        def gsph_after_step(self, simulation):
+            if simulation.step == 5:
+                seen.update(load(out).attrs)
+                raise TypeError("boom")
+
+    cfg = {"problem": {"name": "sod", "preset": "standard", "n_particles": 60}, "method": {"name": "av-sph"},
+           "run": {"snapshots": [0.0, 0.2]}}
+    plugin = Boom()
+    get_plugin_manager().register(plugin)
+    try:
+        ds = Simulation(cfg, writer=SnapshotWriter(out)).run(progress=False)
+    finally:
+        get_plugin_manager().unregister(plugin)
+    assert seen["status"] == "running" and seen["pid"] == os.getpid() and seen["host"] and seen["started"]
+    assert ds.attrs["status"] == "failed" and ds.attrs["message"] == "TypeError: boom"
+    assert load(out).attrs["status"] == "failed"
+
+
+# -- 6. up-front checks ---------------------------------------------------------------------------
+def test_impossible_runs_exit_2_at_once(warm, tmp_path):
+    start = time.monotonic()
+    res = gsph_run(warm["cfg"], "-o", tmp_path / "big.nc", "--set", "problem.n_particles=1000000000", env=warm["env"])
+    assert time.monotonic() - start < 5
+    assert res.returncode == 2 and "n_particles = 1e+09 needs about" in res.stderr, res.stderr
+    assert "GiB of memory available" in res.stderr
+    res = gsph_run(warm["cfg"], "-o", tmp_path / "long.nc", "--set", "run.dt=1e-9", "--set", "run.max_steps=1000",
+                   env=warm["env"])
+    assert res.returncode == 2 and "t_end / dt = 0.02 / 1e-09" in res.stderr, res.stderr
+    assert "max_steps = 1000" in res.stderr
+    assert not list(tmp_path.iterdir())
