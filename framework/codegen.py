@@ -2,7 +2,7 @@
 
 numba's disk cache reloads a jitted function in a new process only when the jitted
 functions it calls are *module globals* (closures and dispatcher arguments are
-compiled again each time; DESIGN.md, Performance). So a loop is written once as a
+compiled again each time; docs/performance.md). So a loop is written once as a
 plain Python function whose component calls use placeholder globals (``W``, ``DW``,
 ``STAR``, ...), and :func:`bind` writes one module per combination, e.g.::
 

@@ -171,6 +171,34 @@ def test_existing_output_is_replaced_only_with_overwrite(warm, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.nc", "victim.toml"]  # no lock left behind
 
 
+STUDY = """
+[study]
+name = "tiny"
+[base.problem]
+name = "sod"
+preset = "standard"
+n_particles = 40
+[base.method]
+name = "av-sph"
+[matrix]
+"problem.n_particles" = [40, 60]
+"""
+
+
+def test_compare_follows_the_same_rule(warm, tmp_path, capsys):
+    from framework.cli import main
+
+    study = tmp_path / "study.toml"
+    study.write_text(STUDY)
+    existing = tmp_path / "existing.nc"
+    shutil.copy(warm["cfg"].parent / "ref.nc", existing)
+    before = existing.read_bytes()
+    assert main(["compare", str(study), "-o", str(existing)]) == 2
+    assert f"output {existing} exists; pass --overwrite" in capsys.readouterr().err
+    assert main(["compare", str(study), "-o", str(study), "--overwrite"]) == 2
+    assert "is not a netCDF/HDF5 file" in capsys.readouterr().err
+    assert existing.read_bytes() == before and study.read_text() == STUDY
+
 # -- 4. one run per output file ---------------------------------------------------------------
 def start_long_run(warm, out, *extra):
     """A run of ~10000 steps in the background; returns once its file exists."""
