@@ -171,22 +171,9 @@ def test_existing_output_is_replaced_only_with_overwrite(warm, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.nc", "victim.toml"]  # no lock left behind
 
 
-STUDY = """
-[study]
-name = "tiny"
-[base.problem]
-name = "sod"
-preset = "standard"
-n_particles = 40
-[base.method]
-name = "av-sph"
-[matrix]
-"problem.n_particles" = [40, 60]
-"""
-
-
 def test_compare_follows_the_same_rule(warm, tmp_path, capsys):
     from framework.cli import main
+    from tests.framework.test_study_cli import TINY as STUDY
 
     study = tmp_path / "study.toml"
     study.write_text(STUDY)
@@ -198,6 +185,7 @@ def test_compare_follows_the_same_rule(warm, tmp_path, capsys):
     assert main(["compare", str(study), "-o", str(study), "--overwrite"]) == 2
     assert "is not a netCDF/HDF5 file" in capsys.readouterr().err
     assert existing.read_bytes() == before and study.read_text() == STUDY
+
 
 # -- 4. one run per output file ---------------------------------------------------------------
 def start_long_run(warm, out, *extra):
