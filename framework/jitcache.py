@@ -164,7 +164,7 @@ def install() -> None:
                 return None
             if not (py_file.endswith(".py") and os.path.isfile(py_file)):
                 return inner
-            return cls(inner, sources_hash([(py_func.__module__, py_file)]))
+            return cls(inner, sources_hash([(py_func.__module__ or "__main__", py_file)]))
 
     locators.insert(0, SourcesLocator)
     files = caching.IndexDataCacheFile

@@ -297,7 +297,8 @@ class Simulation:
     def _start(self) -> int:
         """Set up, set the threads and take a new run's snapshot at t = 0; the index of the
         next snapshot time."""
-        self.setup()
+        with self._signals.abortable():  # compiling may take a while: a second signal stops it
+            self.setup()
         numba.set_num_threads(self._threads())
         next_snap = int(np.searchsorted(self.snapshot_times, self.t, side="right")) if self.snapshots else 0
         if not self.snapshots and self.snapshot_times[0] <= 0.0:
@@ -504,8 +505,8 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 class _StopSignals:
     """The first stop signal ends the run after the current step; a later one ends the
-    step's computation at once, and is ignored anywhere else (records, writes, shutdown),
-    so the output is always consistent."""
+    set-up or the step's computation at once, and is ignored anywhere else (records,
+    writes, shutdown), so the output is always consistent."""
 
     def __init__(self):
         self.received = 0

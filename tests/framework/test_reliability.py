@@ -133,14 +133,18 @@ def test_edited_helper_two_calls_down_is_recompiled(tmp_path):
 def test_corrupt_cache_files_are_reported_and_rebuilt(warm, tmp_path):
     jit = tmp_path / "jit"
     shutil.copytree(warm["jit"], jit)
-    nbc = sorted(jit.rglob("*.nbc"), key=lambda p: p.stat().st_size)[-1]
+    *_, other, nbc = sorted(jit.rglob("*.nbc"), key=lambda p: p.stat().st_size)  # two compiled loops
     nbc.write_bytes(nbc.read_bytes()[:100])
+    nbi = other.with_name(other.name.rsplit(".", 2)[0] + ".nbi")  # name.<n>.nbc -> name.nbi
+    assert nbi.exists() and not nbc.name.startswith(nbi.stem)
+    nbi.write_bytes(b"garbage")
     module = sorted(jit.glob("*.py"))[0]
     module.write_text("garbage = (\n")
     out = tmp_path / "out.nc"
     res = gsph_run(warm["cfg"], "-o", out, env={"GSPH_CACHE_DIR": str(jit)})
     assert res.returncode == 0, res.stderr
     assert f"unreadable compiled-cache file {nbc}" in res.stderr, res.stderr
+    assert f"unreadable compiled-cache file {nbi}" in res.stderr, res.stderr
     assert f"generated module {module} does not hold its expected text" in res.stderr, res.stderr
     assert_same(load(out), warm["ref"])
     again = gsph_run(warm["cfg"], "-o", tmp_path / "again.nc", env={"GSPH_CACHE_DIR": str(jit)})
