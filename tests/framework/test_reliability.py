@@ -220,7 +220,7 @@ def test_second_run_on_the_same_output_exits_2(warm, tmp_path):
 
 
 # -- 5. signals ---------------------------------------------------------------------------------
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
 def test_sigterm_and_sighup_stop_like_sigint_and_resume_bitwise(warm, tmp_path, sig):
     out, full = tmp_path / "stopped.nc", tmp_path / "full.nc"
     proc = start_long_run(warm, out)
