@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import subprocess
 import sys
 import warnings
@@ -95,6 +96,7 @@ def _run(args) -> int:
         sim = _checked_simulation(lambda: Simulation(cfg, writer=SnapshotWriter(out)))
         overwrite, hint = args.overwrite or cfg.run.overwrite, "pass --overwrite or set [run] overwrite = true"
     with _claim(out, overwrite, hint + " to replace it"):
+        _ignore_stop_signals()
         ds = sim.run(progress=args.progress)
     status = ds.attrs["status"]
     print(f"{status}: {sim.step} steps to t = {sim.t:.6g} in {sim.wall_time:.2f} s -> {out}")
@@ -129,6 +131,15 @@ def _claim(path: str, overwrite: bool, hint: str):
         lock.release()
         raise CLIError(str(exc)) from None
     return lock
+
+
+def _ignore_stop_signals() -> None:
+    """Ignore stop signals from here to the process's exit, except while ``Simulation.run``
+    handles them itself: one that comes after the run has written its file changes nothing."""
+    from framework.scheduler import STOP_SIGNALS  # noqa: PLC0415
+
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
 
 
 def _checked_simulation(make):
