@@ -47,6 +47,7 @@ class RunSection(NumbersOnly):
                                          "included) or explicit times, strictly increasing in "
                                          "[0, t_end]; the state at t_end is always stored")
     output: str | None = Field(None, description="netCDF path written by `gsph run`")
+    overwrite: bool = Field(False, description="let `gsph run` replace an existing output (a netCDF file)")
     max_steps: int = Field(10_000_000, gt=0, description="stop with status failed beyond this")
     progress: bool | None = Field(None, description="progress bar; default: on a terminal only")
     threads: int | None = Field(None, ge=1, description="numba threads; default: 1 below "
