@@ -15,8 +15,8 @@ test 3 is the pressure ratio 1e5 at equal densities. ``low-density-region`` is a
 of density 1e-6 of its surroundings in pressure equilibrium with it, at rest: the exact
 solution is the initial state (a stationary contact), so any motion is numerical; its
 sound speed is 1000 times that of the dense side (1183), and its end time 0.02 is about 24
-sound crossings of the unit domain by the thin gas, 6 times the longest that any method has
-taken to break there (its time step is that of the thin gas, so 0.2 would cost 1e5 steps).
+sound crossings of the unit domain by the thin gas, twice the latest stop seen there (AV-SPH
+at t = 0.009); its time step is the thin gas's, so 0.2 would cost 1e5 steps.
 ``mach-30-collision`` is two equal streams, each at Mach 30 towards x0 (rho = 1.4, p = 1, so a = 1 and u = +-30),
 giving two shocks at +-6.03 (Mach 36 relative to the incoming gas) and a compression to
 8.37 (p* = 1514). Its end time 0.01 keeps the inflowing boundary particles (which move
