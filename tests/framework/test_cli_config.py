@@ -74,7 +74,7 @@ def test_overrides_and_resolved_defaults():
 
     cfg = RunConfig.load(tomllib.loads(GOOD), ["method.alpha=0.5", "run.cfl=0.2"])
     assert cfg.method["alpha"] == 0.5 and cfg.run.cfl == 0.2
-    assert cfg.kernel == {"name": "cubic-spline"} and cfg.integrator == {"name": "predictor-corrector"}
+    assert cfg.kernel == {"name": "quintic-spline"} and cfg.integrator == {"name": "predictor-corrector"}
     gsph = RunConfig.load({"problem": {"name": "sod"}, "method": {"name": "gsph-method2"}})
     assert gsph.integrator == {"name": "euler"} and gsph.riemann == {"name": "hllc", "wave_speeds": "pressure"}
     assert gsph.kernel == {"name": "cubic-spline"}  # each method its default_kernel
