@@ -41,7 +41,7 @@ from typing import Any
 
 from framework import jitcache
 
-jitcache.install()
+jitcache.install_with_numba()
 
 _loaded: dict[str, types.ModuleType] = {}
 _bound: dict[tuple, types.ModuleType] = {}

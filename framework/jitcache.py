@@ -2,8 +2,9 @@
 
 numba checks a cached function against a hash of the one file that defines it, so an
 edit to a jitted helper in another module (a ``git checkout``, a plugin update) left
-the caller's old machine code in use. :func:`install` (run when :mod:`framework.codegen`
-is imported, i.e. before any component module defines its jitted functions) puts a
+the caller's old machine code in use. :func:`install` (run as soon as numba is imported
+once :mod:`framework.codegen` is, see :func:`install_with_numba`, i.e. before any component
+module defines its jitted functions; importing gsph does not import numba) puts a
 locator in front of numba's that keeps numba's cache folder but stamps each entry with
 :func:`sources_hash` of the defining module: its file and, transitively, every module
 it imports at module level from gsph's packages (``framework``, ``plugins``,
@@ -123,6 +124,34 @@ def _module_file(name: str) -> str | None:
             file = spec.origin if spec is not None else None
         _files[name] = file if file and file.endswith(".py") and os.path.isfile(file) else None
     return _files[name]
+
+
+class _InstallAfterNumba:
+    """A meta-path finder that lets numba's import run and then calls :func:`install`."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name != "numba":
+            return None
+        sys.meta_path.remove(self)
+        spec = importlib.machinery.PathFinder.find_spec(name, path)
+        if spec is None or spec.loader is None:
+            return spec
+        exec_module = spec.loader.exec_module
+
+        def exec_and_install(module):
+            exec_module(module)
+            install()
+
+        spec.loader.exec_module = exec_and_install
+        return spec
+
+
+def install_with_numba() -> None:
+    """:func:`install` now if numba is loaded, else right after its import (numba stays lazy)."""
+    if "numba" in sys.modules:
+        install()
+    elif not any(isinstance(f, _InstallAfterNumba) for f in sys.meta_path):
+        sys.meta_path.insert(0, _InstallAfterNumba())
 
 
 def install() -> None:

@@ -87,13 +87,12 @@ def test_the_study_error_suggests_with_the_same_function():
 
 # -- 3. a periodic box too small for the kernel: exit 2 before anything is written ---------------
 def test_too_small_periodic_box_names_the_parameter_and_writes_nothing(tmp_path, gsph):
-    out = tmp_path / "box.nc"
-    out.write_bytes(b"precious")
+    out = tmp_path / "box.nc"  # (an existing non-netCDF file would be refused before the geometry)
     res = gsph("run", SOD, "--set", "problem.name=sod-2d", "--set", "problem.rows=2", *TINY, "-o", str(out))
     assert res.returncode == 2, res.stderr
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "problem.rows" in lines[-1] and "Traceback" not in res.stderr, res.stderr
-    assert out.read_bytes() == b"precious" and sorted(p.name for p in tmp_path.iterdir()) == ["box.nc"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
 # -- 4. snapshot times ----------------------------------------------------------------------------
