@@ -347,11 +347,10 @@ def _load_plot_input(path: str):
     except ConfigError as exc:
         if not Path(path).is_file():
             raise CLIError(str(exc)) from None
-    import xarray as xr  # noqa: PLC0415
+    from framework.output import open_run  # noqa: PLC0415
 
     try:
-        with xr.open_dataset(path, engine="netcdf4") as stored:
-            ds = stored.load()
+        ds = open_run(path)
     except (OSError, ValueError) as exc:
         raise CLIError(f"cannot read {path} as netCDF: {exc}") from None
     if "config" not in ds.attrs or not ds.sizes.get("time"):

@@ -113,6 +113,12 @@ def build_dataset(dimension: int, snapshots: list[dict], diagnostics: dict[str, 
     return xr.Dataset(data_vars, coords=coords, attrs=_netcdf_attrs(attrs or {}))
 
 
+def open_run(path: str | Path) -> xr.Dataset:
+    """The output of one run, loaded into memory, in the (time, particle) view of the schema."""
+    with xr.open_dataset(path, engine="netcdf4") as stored:
+        return stored.load()
+
+
 def exact_solution(ds: xr.Dataset, t: float | None = None, positions: np.ndarray | None = None
                    ) -> dict[str, np.ndarray] | None:
     """The exact density, velocity (along x) and pressure of a run's output, or None where

@@ -186,12 +186,10 @@ class Simulation:
         Resuming with the same settings reproduces the uninterrupted run to round-off
         (the snapshot holds every evolved field); ``overrides`` may change settings.
         """
-        import xarray as xr  # noqa: PLC0415
-
+        from framework.output import open_run  # noqa: PLC0415
         from framework.particles import ParticleSet  # noqa: PLC0415
 
-        with xr.open_dataset(path, engine="netcdf4") as stored:
-            ds = stored.load()
+        ds = open_run(path)
         if "config" not in ds.attrs:
             raise ValueError(f"{path} is not the output of a gsph run (it has no 'config' attribute)")
         if ds.attrs.get("status") == "completed" and not overrides:
