@@ -233,7 +233,9 @@ def targets(sections: dict) -> list[dict]:
         share = max((x["phases"].get("neighbours", 0.0), x["label"]) for x in steps
                     if x["dimension"] == 2 and x["n_target"] == r["n_target"])
         rows[-1]["note"] = f"largest share among the 2D N = {r['n_particles']} variants: {share[0]:.2f} ({share[1]})"
-    pairwise = {(r["options"].get("gradient", "linear-exact"), r["n_target"]): r for r in steps
+    from plugins.methods._common import DEFAULT_GRADIENT  # noqa: PLC0415
+
+    pairwise = {(r["options"].get("gradient", DEFAULT_GRADIENT[2]), r["n_target"]): r for r in steps
                 if r["dimension"] == 2 and r["method"] == "gsph-pairwise"}
     sizes = sorted(n for g, n in pairwise if g == "kernel" and ("linear-exact", n) in pairwise)
     if sizes:

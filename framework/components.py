@@ -189,6 +189,12 @@ class Method(Component):
     #: kernel used when the config names none (docs/discretisation.md: the choices)
     default_kernel: ClassVar[str] = "cubic-spline"
 
+    @classmethod
+    def dimension_defaults(cls, dimension: int, params) -> dict:
+        """Parameters (of ``params``: a dict or a ``Params``) whose default depends on the
+        dimension, resolved; the config stores them so an output says what ran."""
+        return {}
+
     def bind(self, dimension: int, kernel: Kernel, riemann: RiemannSolver | None, gamma: float) -> None:
         raise NotImplementedError
 
@@ -235,6 +241,9 @@ class Problem(Component):
     #: kernel used when the config names none, instead of the method's ``default_kernel``
     #: (a problem whose geometry is sized for one kernel; None: the method's)
     default_kernel: ClassVar[str | None] = None
+    #: method parameters the problem sets when the config leaves them unset (None), for the
+    #: methods that have them, e.g. ``{"gradient": "kernel"}``
+    method_defaults: ClassVar[dict[str, object]] = {}
 
     @property
     def gamma(self) -> float:

@@ -165,8 +165,8 @@ class RunConfig(BaseModel):
 
     @model_validator(mode="after")
     def _compose(self):
-        problem = get_component("problem", self.problem["name"])
-        d = problem.dimension
+        problem = self.instantiate("problem")
+        d = problem.dimension  # of the instance: a problem may take it as a parameter
         for kind in ("method", "kernel"):
             cls = get_component(kind, getattr(self, kind)["name"])
             dims = getattr(cls, "dimensions", (1, 2, 3))
@@ -178,8 +178,11 @@ class RunConfig(BaseModel):
             raise ValueError(f"kernel {kernel.name!r} has a support of {kernel.support:g} h; problem "
                              f"{problem.name!r} is sized for at most {problem.max_kernel_support:g} h")
         self._resolve_eta(kernel, d)
+        self.method.update({key: value for key, value in problem.method_defaults.items()
+                            if key in self.method and self.method[key] is None})
+        self.method.update(get_component("method", self.method["name"]).dimension_defaults(d, self.method))
         if self.run.t_end is None:
-            self.run.t_end = float(self.instantiate("problem").default_run()["t_end"])
+            self.run.t_end = float(problem.default_run()["t_end"])
         if isinstance(self.run.snapshots, list) and self.run.snapshots[-1] > self.run.t_end:
             raise ValueError(f"run.snapshots: time {self.run.snapshots[-1]:g} is after run.t_end = "
                              f"{self.run.t_end:g}")

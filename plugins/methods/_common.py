@@ -108,12 +108,19 @@ def _root(ratio, dimension):
     return ratio ** (1.0 / dimension)
 
 
+#: the pair-force gradient when a method sets none, per dimension (docs/discretisation.md): the
+#: kernel's in 1D, where the quintic spline's lattice gradient moment is exact at its eta, and the
+#: linearly exact one in 2D and 3D, where flows compress the particle spacing along one axis only
+DEFAULT_GRADIENT = {1: "kernel", 2: "linear-exact", 3: "linear-exact"}
+
+
 class GradientParams(Params):
     """The pair-force gradient of the methods that offer the linearly exact one."""
 
-    gradient: Literal["kernel", "linear-exact"] = Field(
-        "kernel", description="pair-force gradient: the kernel's grad_i W_ik, or its linearly exact "
-        "form E_i^-T grad_i W_ik with E_i = sum_k (m_k/rho_k) (r_k - r_i) (x) grad_i W_ik")
+    gradient: Literal["kernel", "linear-exact"] | None = Field(
+        None, description="pair-force gradient: the kernel's grad_i W_ik, or its linearly exact "
+        "form E_i^-T grad_i W_ik with E_i = sum_k (m_k/rho_k) (r_k - r_i) (x) grad_i W_ik; default: "
+        "kernel in 1D, linear-exact in 2D and 3D")
 
 
 def correction_matrices(x, m, rho, h, offsets, indices, box, corr):
@@ -261,6 +268,7 @@ class SPHMethod(Method):
         key += "".join(f"-{name.lower()}={value}" for name, value in sorted(constants.items()))
         self.dimension, self.gamma, self.support = dimension, float(gamma), kernel.support
         self.eta = kernel.eta[dimension] if self.params.eta is None else self.params.eta
+        self.linear_exact = self.dimension_defaults(dimension, self.params).get("gradient") == "linear-exact"
         self.jit = codegen.bind(key, self.loops + (density_summation,), bindings)
         self.box = np.zeros(3)
 
@@ -340,11 +348,20 @@ class SPHMethod(Method):
             search = self.search = NeighbourSearch(self.support, self.box[: self.dimension])
         self.neighbours = search(state.position, state.smoothing_length)
 
+    @classmethod
+    def dimension_defaults(cls, dimension: int, params) -> dict:
+        """The parameters whose default depends on the dimension, resolved: the ``gradient``
+        of the methods that offer one (:data:`DEFAULT_GRADIENT` when unset)."""
+        if not issubclass(cls.Params, GradientParams):
+            return {}
+        gradient = params.get("gradient") if isinstance(params, dict) else params.gradient
+        return {"gradient": DEFAULT_GRADIENT[dimension] if gradient is None else gradient}
+
     def correction(self, state) -> tuple[np.ndarray, bool]:
         """(corr, linear_exact): the matrices E_i^-1 of :func:`correction_matrices` when the
-        method's ``gradient`` is "linear-exact" (else an unused placeholder)."""
+        method's gradient is linearly exact (else an unused placeholder)."""
         n, d = len(state), self.dimension
-        if getattr(self.params, "gradient", "kernel") != "linear-exact":
+        if not self.linear_exact:
             return self.work("corr", (1, d, d)), False
         f, nb = state.fields, self.neighbours
         corr = self.work("corr", (n, d, d))

@@ -119,6 +119,9 @@ class BlackHole(BlackHoleDiagnostics, Problem):
     #: the buffer rings and the sector images (IMAGE_REACH) are sized for a 2 h support
     max_kernel_support = 2.0
     default_kernel = "cubic-spline"
+    #: measured at t = 200-300 from the shocked state (gsph-pairwise, N = 64): the kernel gradient
+    #: holds the shock at +2.0 %, the linearly exact one at +5.3 % (docs/discretisation.md)
+    method_defaults = {"gradient": "kernel"}
     output_variables = ("particle_kind", "radial_mach", "specific_angular_momentum", "mach_profile",
                         "angular_momentum_profile", "surface_density_profile", "mass_flux_profile",
                         "bernoulli_profile", "bin_count", "enclosed_mass", "shock_radius",

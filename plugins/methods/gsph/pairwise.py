@@ -282,7 +282,7 @@ class GSPHPairwise(GSPHMethod):
         f, nb, prm = state.fields, self.neighbours, self.params
         n, d = len(state), self.dimension
         grad = self.work("grad", (n, V + d, d))
-        linear_exact = prm.gradient == "linear-exact"
+        linear_exact = self.linear_exact
         if prm.order == 2:  # its loop builds E_i anyway: the correction matrices come with it
             corr = self.work("corr", (n if linear_exact else 1, d, d))
             self.jit.pairwise_gradients(f["position"], f["velocity"], f["mass"], f["density"], f["pressure"],

@@ -86,3 +86,31 @@ def test_kernel_gradient_factor_is_removed_on_a_1d_lattice(name):
     middle = corr[n // 2 - 4:n // 2 + 4, 0, 0]
     assert np.allclose(1.0 / middle, 1.0223765432098761, rtol=1e-6)
 
+
+
+@pytest.mark.parametrize("name", ["gsph-pairwise", "av-sph"])
+@pytest.mark.parametrize(("problem", "d", "expected"), [({"name": "sod"}, 1, "kernel"),
+                                                        ({"name": "sod-2d"}, 2, "linear-exact"),
+                                                        ({"name": "uniform", "dimension": 3}, 3, "linear-exact")])
+def test_default_gradient_is_the_kernels_in_1d_and_linearly_exact_in_2d_and_3d(name, problem, d, expected):
+    """Unset, ``gradient`` resolves per dimension; the config stores what ran, and a method bound
+    without a config resolves the same way; an explicit value wins."""
+    from framework.config import RunConfig
+
+    assert RunConfig.load({"problem": problem, "method": {"name": name}}).method["gradient"] == expected
+    assert bound_method({"name": name}, d).linear_exact == (expected == "linear-exact")
+    explicit = RunConfig.load({"problem": problem, "method": {"name": name, "gradient": "kernel"}})
+    assert explicit.method["gradient"] == "kernel"
+
+
+def test_a_problem_may_set_the_gradient_a_config_leaves_unset():
+    """black-hole declares the kernel gradient (method_defaults); an explicit value still wins,
+    and methods without the parameter are untouched."""
+    from framework.config import RunConfig
+
+    def method(**section):
+        return RunConfig.load({"problem": {"name": "black-hole"}, "method": section}).method
+
+    assert method(name="gsph-pairwise")["gradient"] == "kernel"
+    assert method(name="gsph-pairwise", gradient="linear-exact")["gradient"] == "linear-exact"
+    assert "gradient" not in method(name="gsph-method2")
