@@ -17,7 +17,8 @@ loops' and the bound components' modules (their files and every gsph or same-pac
 module they import, transitively), so an edited component or helper never loads a
 stale compiled loop; numba's own cache entries carry the same kind of stamp. A
 generated file whose text is not what it should be (truncated, edited) is reported,
-written again and reloaded.
+written again and reloaded. Where the folder cannot be written, the module is compiled
+from its text without caching (:func:`framework.jitcache.unwritable` warns once).
 """
 
 from __future__ import annotations
@@ -100,28 +101,39 @@ def bind(key: str, functions: Iterable[Callable], bindings: dict[str, Any],
     if stem in _loaded:
         _bound[memo] = _loaded[stem]
         return _loaded[stem]
-    path = cache_dir() / f"{stem}.py"
-    if not path.exists():
-        _write(path, text)
-    elif path.read_bytes() != text.encode():
-        warnings.warn(f"generated module {path} does not hold its expected text (truncated or edited); "
-                      "writing it again", jitcache.CacheWarning, stacklevel=2)
-        _write(path, text)
     name = f"gsph_jit.{stem}"
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
+    try:
+        path = cache_dir() / f"{stem}.py"
+        if not path.exists():
+            _write(path, text)
+        elif path.read_bytes() != text.encode():
+            warnings.warn(f"generated module {path} does not hold its expected text (truncated or edited); "
+                          "writing it again", jitcache.CacheWarning, stacklevel=2)
+            _write(path, text)
+    except OSError as exc:
+        jitcache.unwritable(os.environ.get("GSPH_CACHE_DIR", "~/.cache/gsph/jit"), exc)
+        module = types.ModuleType(name)
+        sys.modules[name] = module
+        exec(compile(text.replace("cache=True", "cache=False"), f"<{name}>", "exec"), module.__dict__)  # noqa: S102
+    else:
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
     _loaded[stem] = _bound[memo] = module
     return module
 
 
 def _write(path: Path, text: str) -> None:
-    """Write atomically: a sibling temporary file renamed over ``path``."""
+    """Write atomically: a sibling temporary file renamed over ``path`` (none left on failure)."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def _binding_id(value):

@@ -12,11 +12,14 @@ it imports at module level from gsph's packages (``framework``, ``plugins``,
 third-party modules (numpy, numba, ...) are not followed. A cache file that cannot be
 read (truncated, garbage) is reported in a :class:`CacheWarning` naming it, deleted,
 and compiled again; numba writes its files atomically (a sibling, then ``os.replace``).
+A cache folder that cannot be written (a full disk, a quota) is reported once
+(:func:`unwritable`) and the run goes on uncached.
 """
 
 from __future__ import annotations
 
 import ast
+import errno
 import hashlib
 import importlib.machinery
 import os
@@ -34,7 +37,20 @@ _files: dict[str, str | None] = {}
 
 
 class CacheWarning(UserWarning):
-    """A compiled-cache file was unreadable; it was deleted and is being rebuilt."""
+    """A compiled-cache file was unreadable (deleted, being rebuilt) or could not be written."""
+
+
+_unwritable: list[str] = []
+
+
+def unwritable(path: str | os.PathLike, exc: OSError) -> None:
+    """Warn (once per process) that the compiled cache cannot be written at ``path``."""
+    if not _unwritable:
+        code = exc.errno
+        cause = f"{os.strerror(code)} ({errno.errorcode.get(code, code)})" if code else str(exc)
+        warnings.warn(f"cannot write the compiled cache {path}: {cause}; running uncached "
+                      "(compiling again in every process)", CacheWarning, stacklevel=3)
+    _unwritable.append(str(path))
 
 
 def sources_hash(modules: Iterable[tuple[str, str]]) -> str:
@@ -216,6 +232,15 @@ def install() -> None:
             return None
 
     files._load_index, files._load_data = _load_index, _load_data  # noqa: SLF001
+    save_overload = caching.Cache.save_overload
+
+    def _save_overload(self, sig, data):
+        try:
+            save_overload(self, sig, data)
+        except OSError as exc:  # numba removed its temporary file
+            unwritable(self._cache_path, exc)  # noqa: SLF001
+
+    caching.Cache.save_overload = _save_overload
 
 
 def _discard(path: str | os.PathLike, exc: BaseException) -> None:

@@ -1,12 +1,21 @@
-"""Run output as an xarray Dataset (schema: docs/user-guide.md, Output) and atomic netCDF4 I/O.
+"""Run output as an xarray Dataset (schema: docs/user-guide.md, Output) and its netCDF4 files.
 
-An output path is owned by one run (:class:`OutputLock`) and an existing file is replaced
-only when asked, and only if it is a netCDF/HDF5 file (:func:`check_replaceable`).
+In memory a run is the dense (time, particle) view: a particle absent from a snapshot is
+NaN there. On disk a run whose particle set changes is stored as a CF contiguous ragged
+array (:func:`to_ragged`: the ``record`` dimension holds each snapshot's live particles,
+``row_size`` counts them per snapshot, ``particle_id`` names them); a fixed set keeps the
+dense layout. Both are zlib-compressed in whole-snapshot chunks; :func:`open_run` reads
+either (and files written before the ragged layout) back as the dense view, and
+:func:`snapshot` one snapshot's live particles. An output path is owned by one run
+(:class:`OutputLock`) and an existing file is replaced only when asked, and only if it is
+a netCDF/HDF5 file (:func:`check_replaceable`).
 """
 
 from __future__ import annotations
 
+import errno
 import fcntl
+import functools
 import json
 import os
 import socket
@@ -43,6 +52,12 @@ DIAGNOSTICS = {
 
 
 def package_versions() -> dict[str, str]:
+    """Versions of gsph and its dependencies (read from the package metadata once per process)."""
+    return dict(_package_versions())
+
+
+@functools.cache
+def _package_versions() -> dict[str, str]:
     out = {}
     for dist in ("gsph", "numpy", "numba", "scipy", "pluggy", "pydantic", "xarray", "netCDF4"):
         try:
@@ -113,10 +128,87 @@ def build_dataset(dimension: int, snapshots: list[dict], diagnostics: dict[str, 
     return xr.Dataset(data_vars, coords=coords, attrs=_netcdf_attrs(attrs or {}))
 
 
+#: the ragged layout's record dimension, per-record particle id and per-snapshot count
+RECORD, RECORD_ID, ROW_SIZE = "record", "particle_id", "row_size"
+
+
+def to_ragged(ds: xr.Dataset) -> xr.Dataset:
+    """The dense ``ds`` with its (time, particle, ...) variables as records of the particles
+    present (finite density) in each snapshot, in time then id order (CF contiguous ragged array)."""
+    present = np.isfinite(ds["density"].values)
+    out = ds.drop_vars([name for name, var in ds.data_vars.items() if var.dims[:2] == ("time", "particle")])
+    for name, var in ds.data_vars.items():
+        if var.dims[:2] == ("time", "particle"):
+            out[name] = ((RECORD,) + var.dims[2:], var.values[present], var.attrs)
+    out[RECORD_ID] = (RECORD, np.nonzero(present)[1].astype(np.int64),
+                      {"units": "1", "long_name": "stable particle id of the record"})
+    out[ROW_SIZE] = ("time", present.sum(axis=1).astype(np.int64),
+                     {"units": "1", "long_name": "particles stored at the snapshot", "sample_dimension": RECORD})
+    return out
+
+
+def is_ragged(ds: xr.Dataset) -> bool:
+    return ROW_SIZE in ds.variables and RECORD in ds.dims
+
+
+def to_dense(ds: xr.Dataset) -> xr.Dataset:
+    """The (time, particle) view of a ragged ``ds`` (:func:`to_ragged` inverted, NaN where absent)."""
+    if not is_ragged(ds):
+        return ds
+    rows = np.repeat(np.arange(ds.sizes["time"]), ds[ROW_SIZE].values)
+    ids = ds[RECORD_ID].values
+    out = ds.drop_vars([name for name, var in ds.variables.items() if RECORD in var.dims or name == ROW_SIZE])
+    for name, var in ds.data_vars.items():
+        if var.dims[:1] == (RECORD,) and name != RECORD_ID:
+            arr = np.full((ds.sizes["time"], ds.sizes["particle"]) + var.shape[1:], np.nan)
+            arr[rows, ids] = var.values
+            out[name] = (("time", "particle") + var.dims[1:], arr, var.attrs)
+    return out
+
+
+def _open_stored(path: str | Path) -> xr.Dataset:
+    """``path`` opened lazily, or ValueError (one line) if it is not the output of a gsph run."""
+    try:
+        ds = xr.open_dataset(path, engine="netcdf4")
+    except (OSError, ValueError, RuntimeError) as exc:
+        raise ValueError(f"{path} is not a gsph run output (cannot read it as netCDF: {exc})") from None
+    if "config" not in ds.attrs or "time" not in ds.dims or "density" not in ds:
+        ds.close()
+        raise ValueError(f"{path} is not a gsph run output (it has no snapshots of a run's 'config')")
+    return ds
+
+
 def open_run(path: str | Path) -> xr.Dataset:
-    """The output of one run, loaded into memory, in the (time, particle) view of the schema."""
-    with xr.open_dataset(path, engine="netcdf4") as stored:
-        return stored.load()
+    """The output of one run, loaded into memory, in the (time, particle) view of the schema,
+    whatever the layout of the file (ValueError, one line, if it is not a gsph run output)."""
+    with _open_stored(path) as stored:
+        return to_dense(stored.load())
+
+
+def snapshot(source: xr.Dataset | str | Path, t: float | None = None) -> xr.Dataset:
+    """The live particles of the snapshot nearest time ``t`` (default: the last) of a run
+    (a Dataset of either layout, or a path: then only that snapshot is read): every
+    per-snapshot variable on ``particle`` (the live ids, in id order), with ``mass``,
+    ``boundary`` and the snapshot's ``time`` and ``snapshot_step``."""
+    if not isinstance(source, xr.Dataset):
+        with _open_stored(source) as stored:
+            return snapshot(stored, t).load()
+    times = source["time"].values
+    k = len(times) - 1 if t is None else int(np.argmin(np.abs(times - float(t))))
+    keep = [name for name, var in source.data_vars.items()
+            if "step" not in var.dims and var.dims[:1] in (("time",), (RECORD,), ("particle",))
+            and not name.startswith("failed_")]
+    ds = source[keep]
+    if is_ragged(source):
+        start = int(source[ROW_SIZE].values[:k].sum())
+        rec = ds.isel(time=k, record=slice(start, start + int(source[ROW_SIZE].values[k])))
+        ids = rec[RECORD_ID].values
+        per_record = rec[[n for n, v in rec.data_vars.items() if RECORD in v.dims and n != RECORD_ID]]
+        out = per_record.rename({RECORD: "particle"}).assign_coords(particle=ids)
+        rest = rec[[n for n, v in rec.data_vars.items() if RECORD not in v.dims and n != ROW_SIZE]]
+        return xr.merge([out, rest.sel(particle=ids)], combine_attrs="override")
+    snap = ds.isel(time=k)
+    return snap.isel(particle=np.flatnonzero(np.isfinite(snap["density"].values)))
 
 
 def exact_solution(ds: xr.Dataset, t: float | None = None, positions: np.ndarray | None = None
@@ -256,46 +348,127 @@ class OutputLock:
         self.release()
 
 
+#: zlib level of the output variables (1: most of level 9's saving at a fraction of its time)
+COMPRESSION = 1
+#: chunk length along the step dimension, and least chunk length along particle and record
+STEP_CHUNK, PARTICLE_CHUNK = 1024, 256
+
+
+def _encoding(ds: xr.Dataset) -> dict:
+    """zlib with shuffle, one chunk per snapshot (all its particles or records) and per
+    STEP_CHUNK steps, for every numeric variable of ``ds``."""
+    chunk = {"time": 1, "step": STEP_CHUNK}
+    per_snapshot = (ds.sizes[RECORD] // max(ds.sizes["time"], 1)) if RECORD in ds.dims else 0
+    out = {}
+    for name, var in ds.variables.items():
+        if var.dtype.kind not in "fiub" or not var.dims:
+            continue
+        sizes = []
+        for dim, size in zip(var.dims, var.shape):
+            if dim in chunk:
+                sizes.append(chunk[dim])
+            elif dim == RECORD:
+                sizes.append(max(int(ds[ROW_SIZE].values.max(initial=0)), per_snapshot, PARTICLE_CHUNK))
+            elif dim == "particle":
+                sizes.append(max(size, PARTICLE_CHUNK))
+            else:
+                sizes.append(max(size, 1))
+        out[name] = {"zlib": True, "complevel": COMPRESSION, "shuffle": True, "chunksizes": tuple(sizes)}
+    return out
+
+
+class OutputWriteError(OSError):
+    """A snapshot could not be written; the message names the path and the cause."""
+
+
+def describe_write_error(path: Path, exc: BaseException, need: int = 0) -> str:
+    """The cause of a failed write to ``path`` in words, with its errno name: the error's own,
+    else (HDF5 reports only 'HDF error') that of a probe beside ``path`` which reaches the
+    file's size plus ``need`` bytes (EFBIG) and reserves ``need`` bytes (ENOSPC, EDQUOT)."""
+    code = getattr(exc, "errno", None)
+    if not code:
+        try:
+            size = path.stat().st_size if path.exists() else 0
+            fd, probe = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".probe")
+            try:
+                os.pwrite(fd, b"\0", size + need)
+                os.posix_fallocate(fd, 0, max(need, 1))
+            finally:
+                os.close(fd)
+                os.unlink(probe)
+        except OSError as probe_exc:
+            code = probe_exc.errno
+    if code:
+        return f"{os.strerror(code)} ({errno.errorcode.get(code, code)})"
+    return f"{type(exc).__name__}: {exc}"
+
+
 class SnapshotWriter:
     """Write a run to netCDF as it goes: the file is valid after every snapshot.
 
     The first call writes everything so far to a temporary file and renames it over
     ``path`` (an existing file is replaced only once the new run has a snapshot);
     later calls append the new snapshots and steps along the unlimited ``time``,
-    ``particle`` and ``step`` dimensions; ``finish`` sets the final attributes, and
-    ``replace`` rewrites the whole run (after a failure: with the steps since the last
-    snapshot and the failed state).
+    ``particle``, ``record`` and ``step`` dimensions; ``finish`` sets the final attributes,
+    and ``replace`` rewrites the whole run (after a failure: what the file held before).
+    ``ragged`` (set by the run: its particle set changes) chooses the ragged layout.
+    Before an append the free space must hold its uncompressed size; a write that fails
+    raises :class:`OutputWriteError` naming the cause, and leaves ``n_time``, ``n_step``
+    at what the file held before it.
     """
 
-    UNLIMITED = ("time", "particle", "step")
+    UNLIMITED = ("time", "particle", "step", RECORD)
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, ragged: bool | None = None):
         self.path = Path(path)
-        self.n_time = self.n_step = self.n_particle = 0
+        self.ragged = ragged
+        self.n_time = self.n_step = self.n_particle = self.n_record = 0
 
-    def write(self, full: xr.Dataset, delta: xr.Dataset | None, totals: tuple[int, int, int] | None = None
-              ) -> None:
-        """First call: ``full`` is the whole run so far. Later calls: ``delta`` holds only the
-        new snapshots and steps, and ``totals`` the new (time, step, particle) sizes."""
+    def _layout(self, ds: xr.Dataset) -> xr.Dataset:
+        return to_ragged(ds) if self.ragged else ds
+
+    def write(self, ds: xr.Dataset) -> None:
+        """First call: ``ds`` is the whole run so far (dense). Later calls: ``ds`` holds only
+        the new snapshots and steps (and every particle id so far)."""
         if self.n_time == 0:
-            self.replace(full)
-        else:
-            self._append(delta)
-            self.n_time, self.n_step, self.n_particle = totals
+            self.replace(ds)
+            return
+        ds = self._layout(ds)
+        need = 2 * sum(var.nbytes for var in ds.variables.values()) + 2**16
+        try:
+            self._check_space(need)
+            self._append(ds)
+        except (OSError, RuntimeError) as exc:
+            raise OutputWriteError(f"cannot write snapshot {self.n_time + 1} to {self.path}: "
+                                   f"{describe_write_error(self.path, exc, need)}") from exc
+        self.n_time += ds.sizes["time"]
+        self.n_step += ds.sizes["step"]
+        self.n_record += ds.sizes.get(RECORD, 0)
+        self.n_particle = ds.sizes["particle"]
+
+    def _check_space(self, need: int) -> None:
+        fs = os.statvfs(self.path.parent)
+        if fs.f_bavail * fs.f_frsize < need:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
     def replace(self, full: xr.Dataset) -> None:
-        """Write the whole run ``full`` to a temporary file and rename it over ``path``."""
-        encoding = {name: {"zlib": False} for name in full.data_vars}
-        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp")
-        os.close(fd)
+        """Write the whole run ``full`` (dense) to a temporary file and rename it over ``path``."""
+        full = self._layout(full)
+        tmp = None
         try:
-            full.to_netcdf(tmp, engine="netcdf4", unlimited_dims=list(self.UNLIMITED), encoding=encoding)
+            fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp")
+            os.close(fd)
+            full.to_netcdf(tmp, engine="netcdf4", unlimited_dims=[d for d in self.UNLIMITED if d in full.dims],
+                           encoding=_encoding(full))
             follow_umask(tmp)
             os.replace(tmp, self.path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        except (OSError, RuntimeError) as exc:
+            raise OutputWriteError(f"cannot write {self.path}: {describe_write_error(self.path, exc)}") from exc
+        finally:
+            if tmp is not None:
+                Path(tmp).unlink(missing_ok=True)
         self.n_time, self.n_step, self.n_particle = full.sizes["time"], full.sizes["step"], full.sizes["particle"]
+        self.n_record = full.sizes.get(RECORD, 0)
 
     def _open(self):
         """The file opened for appending, retried while another process holds a lock on it."""
@@ -305,6 +478,8 @@ class SnapshotWriter:
         while True:
             try:
                 return netCDF4.Dataset(self.path, "a")
+            except (PermissionError, FileNotFoundError):
+                raise
             except OSError as exc:
                 if time.monotonic() > deadline:
                     raise OSError(f"cannot append to {self.path} for {APPEND_WAIT:g} s ({exc}); another "
@@ -313,27 +488,24 @@ class SnapshotWriter:
                 time.sleep(0.1)
 
     def _append(self, delta: xr.Dataset) -> None:
+        offsets = {"time": self.n_time, "step": self.n_step, RECORD: self.n_record}
         with self._open() as nc:
-            t0, s0, p0 = self.n_time, self.n_step, self.n_particle
             for name, var in delta.variables.items():
                 dims = var.dims
-                if name in ("axis",) or not dims:
-                    continue
+                if not set(dims) & {"time", "step", "particle", RECORD}:
+                    continue  # static variables were written with the first snapshot
+                values = var.values
                 key = []
-                for dim in dims:
-                    if dim == "time":
-                        key.append(slice(t0, t0 + delta.sizes["time"]))
-                    elif dim == "step":
-                        key.append(slice(s0, s0 + delta.sizes["step"]))
-                    elif dim == "particle" and dims == ("particle",):
-                        key.append(slice(p0, delta.sizes["particle"]))  # only the new particles
+                for dim, size in zip(dims, var.shape):
+                    if dim in offsets:
+                        key.append(slice(offsets[dim], offsets[dim] + size))
+                    elif dim == "particle" and dims == ("particle",):  # only the new particles
+                        key.append(slice(self.n_particle, size))
+                        values = values[self.n_particle:]
                     elif dim == "particle":
-                        key.append(slice(0, delta.sizes["particle"]))
+                        key.append(slice(0, size))
                     else:
                         key.append(slice(None))
-                if "time" not in dims and "step" not in dims and "particle" not in dims:
-                    continue  # static variables were written with the first snapshot
-                values = var.values[p0:] if dims == ("particle",) else var.values
                 nc.variables[name][tuple(key)] = values
             nc.setncatts(_netcdf_attrs(dict(delta.attrs)))
             nc.sync()
@@ -341,4 +513,3 @@ class SnapshotWriter:
     def finish(self, attrs: dict) -> None:
         with self._open() as nc:
             nc.setncatts(_netcdf_attrs(attrs))
-

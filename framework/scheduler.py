@@ -6,7 +6,9 @@ derivatives + sources for its intermediate stages); the state is refreshed, guar
 measured, and snapshotted when a snapshot time is reached. With a writer, every
 snapshot is on disk as soon as it is taken, so a failure, Ctrl-C, SIGTERM or SIGHUP
 loses nothing already computed and ``Simulation.resume`` continues from the last
-snapshot. Before anything is allocated, a run whose arrays cannot fit in the available
+snapshot; a write that fails (a full disk) ends the run ``failed``, naming the cause, with
+the file holding the snapshots before it. The time spent writing is ``io_time``, apart
+from ``startup_time`` and ``loop_time``. Before anything is allocated, a run whose arrays cannot fit in the available
 memory or whose fixed ``dt`` needs more than ``max_steps`` steps is refused
 (:class:`UpFrontCheckError`).
 """
@@ -20,7 +22,6 @@ import os
 import signal
 import socket
 import sys
-import threading
 import time
 import warnings
 from datetime import UTC, datetime
@@ -32,7 +33,8 @@ import numpy as np
 from framework import metrics
 from framework.components import Problem
 from framework.config import ConfigError, RunConfig
-from framework.output import SNAPSHOT_FIELDS, build_dataset, package_versions
+from framework.output import SNAPSHOT_FIELDS, OutputWriteError, build_dataset, package_versions
+from framework.signals import STOP_SIGNALS, _stop_signals, _StopSignals  # noqa: F401 (STOP_SIGNALS: re-export)
 
 
 class UpFrontCheckError(ValueError):
@@ -153,8 +155,12 @@ class Simulation:
         self.failed_state: dict | None = None  # the state a numerical instability was found in
         self._failing: tuple[float, int] | None = None  # (time, step) of a failing step
         self.writer = writer
+        if writer is not None and writer.ragged is None:  # a changing particle set is stored ragged
+            writer.ragged = type(self.problem).after_step is not Problem.after_step
         self.state = None
-        self.wall_time = self.startup_time = self.loop_time = 0.0
+        self.wall_time = self.startup_time = self.loop_time = self.io_time = 0.0
+        self._io_startup = 0.0  # the part of io_time before the end of the first step
+        self._write_failed = False
         self._first_step_end: float | None = None  # perf_counter at the end of the first step
         from framework.registry import get_plugin_manager  # noqa: PLC0415
 
@@ -194,6 +200,9 @@ class Simulation:
             raise ValueError(f"{path} is not the output of a gsph run (it has no 'config' attribute)")
         if ds.attrs.get("status") == "completed" and not overrides:
             raise ValueError(f"{path} holds a completed run; nothing to resume")
+        if ds.sizes["time"] == 0:
+            raise ValueError(f"{path} holds no snapshot (the run stopped before its first); run its "
+                             "configuration again instead")
         sim = cls(RunConfig.load(json.loads(ds.attrs["config"]), overrides), writer=writer)
         for k in range(ds.sizes["time"]):
             snap = ds.isel(time=k)
@@ -318,6 +327,8 @@ class Simulation:
             self._keep_failed_state()
         except ConfigError:  # bad input found at setup: nothing is written
             raise
+        except OutputWriteError as exc:
+            self.status, self.message, self._write_failed = "failed", str(exc), True
         except KeyboardInterrupt:
             by = f" by {signal.Signals(self._signals.received).name}" if self._signals.received else ""
             self.status, self.message = "interrupted", f"interrupted at step {self.step}, t = {self.t:.6g}{by}"
@@ -424,17 +435,34 @@ class Simulation:
             release()
         first_step_end = self._first_step_end or end
         self.wall_time = end - wall0
-        self.startup_time = first_step_end - wall0
-        self.loop_time = end - first_step_end
+        self.startup_time = first_step_end - wall0 - self._io_startup
+        self.loop_time = end - first_step_end - (self.io_time - self._io_startup)
         ds = self.dataset()
         if self.writer is not None:
-            if self.failed_state is not None and (self.writer.n_time or not self.writer.path.exists()):
-                self.writer.replace(ds)  # the steps since the last snapshot and the failed state too
-            elif self.writer.n_time:
-                self.writer.finish(dict(ds.attrs))
-            elif not self.writer.path.exists():  # never replace a file with a run that has no snapshot
-                self.writer.write(ds, None)
+            try:
+                self._write_final(ds)
+            except OSError as exc:  # the file keeps what it held; the run's message says why
+                self.status = "failed"
+                self.message = "; ".join(m for m in (self.message if self._write_failed else "", str(exc)) if m)
+                ds.attrs.update(status=self.status, message=self.message)
         return ds
+
+    def _write_final(self, ds) -> None:
+        """The end of the output: the whole run after a numerical instability (with the steps
+        since the last snapshot and the failed state), else the final attributes, with
+        ``steps`` and ``final_time`` of the last snapshot stored; after a failed write, the
+        snapshots stored before it, rewritten (the failed append may have damaged the file)."""
+        writer = self.writer
+        if self._write_failed:
+            if writer.n_time:
+                writer.replace(self.dataset(stored=True))
+        elif self.failed_state is not None and (writer.n_time or not writer.path.exists()):
+            writer.replace(ds)
+        elif writer.n_time:
+            last = self.snapshots[writer.n_time - 1]
+            writer.finish({**ds.attrs, "steps": last["step"], "final_time": last["time"]})
+        elif not writer.path.exists():  # never replace a file with a run that has no snapshot
+            writer.write(ds)
 
     def _guard(self, stage: bool = False) -> int:
         """Stop on unphysical states, or (policy ``floor``) floor them; returns the count floored.
@@ -518,15 +546,22 @@ class Simulation:
 
     def _snapshot(self) -> None:
         self.snapshots.append(self._take())
-        if self.writer is not None:
+        if self.writer is None:
+            return
+        start = time.perf_counter()
+        try:
             n_old, s_old = self.writer.n_time, self.writer.n_step
             if n_old == 0:
-                self.writer.write(self.dataset(), None)
+                self.writer.write(self.dataset())
             else:  # only what is new: appending stays O(snapshot) however long the run
-                delta = build_dataset(self.dimension, self.snapshots[n_old:],
-                                      {k: v[s_old:] for k, v in self.diagnostics.items()},
-                                      attrs=self._attrs(), step_offset=s_old)
-                self.writer.write(delta, delta, totals=(len(self.snapshots), self.step, delta.sizes["particle"]))
+                self.writer.write(build_dataset(self.dimension, self.snapshots[n_old:],
+                                                {k: v[s_old:] for k, v in self.diagnostics.items()},
+                                                attrs=self._attrs(), step_offset=s_old))
+        finally:
+            spent = time.perf_counter() - start
+            self.io_time += spent
+            if self._first_step_end is None:
+                self._io_startup += spent
 
     # -- output ----------------------------------------------------------------------
     def _attrs(self) -> dict:
@@ -536,6 +571,7 @@ class Simulation:
                  "config": cfg.to_json(), "created": datetime.now(UTC).isoformat(),
                  "steps": self.step, "final_time": self.t,
                  "wall_time": self.wall_time, "startup_time": self.startup_time, "loop_time": self.loop_time,
+                 "io_time": self.io_time,
                  "numba_threads": numba.get_num_threads(),
                  "pid": os.getpid(), "host": socket.gethostname(), "started": self.started}
         for kind in ("problem", "method", "riemann", "kernel", "integrator"):
@@ -546,8 +582,16 @@ class Simulation:
             attrs["snapshot_variables"] = " ".join(self.snapshots[0]["extra"])
         return attrs
 
-    def dataset(self):
-        """The whole run so far as an xarray Dataset, with its metrics in attrs."""
+    def dataset(self, stored: bool = False):
+        """The whole run so far as an xarray Dataset, with its metrics in attrs; ``stored``:
+        only what the writer's file holds (its snapshots, the steps up to the last of them,
+        ``steps`` and ``final_time`` of that snapshot)."""
+        if stored:
+            n, s = self.writer.n_time, self.writer.n_step
+            last = self.snapshots[n - 1]
+            return build_dataset(self.dimension, self.snapshots[:n], {k: v[:s] for k, v in self.diagnostics.items()},
+                                 extra=self.problem.static_variables(),
+                                 attrs={**self._attrs(), "steps": last["step"], "final_time": last["time"]})
         failed = [self.failed_state] if self.failed_state is not None else []
         ds = build_dataset(self.dimension, self.snapshots + failed, self.diagnostics,
                            extra=self.problem.static_variables(), attrs=self._attrs())
@@ -597,50 +641,6 @@ def _box_parameters(problem: Problem, axis: int) -> list[tuple[str, int]]:
         except (ValueError, TypeError, ZeroDivisionError, IndexError):
             continue
     return found
-
-
-#: signals that stop a run like Ctrl-C
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
-
-
-class _StopSignals:
-    """The first stop signal ends the run after the current step; a later one ends the
-    set-up or the step's computation at once, and is ignored anywhere else (records,
-    writes, shutdown), so the output is always consistent."""
-
-    def __init__(self):
-        self.received = 0
-        self._abortable = False
-
-    def handler(self, signum, frame):
-        if not self.received:
-            self.received = signum
-        elif self._abortable:
-            self._abortable = False
-            raise KeyboardInterrupt
-
-    @contextlib.contextmanager
-    def abortable(self):
-        self._abortable = True
-        try:
-            yield
-        finally:
-            self._abortable = False
-
-
-@contextlib.contextmanager
-def _stop_signals():
-    """Handle :data:`STOP_SIGNALS` while the run lasts (in the main thread only)."""
-    signals = _StopSignals()
-    if threading.current_thread() is not threading.main_thread():
-        yield signals
-        return
-    previous = {sig: signal.signal(sig, signals.handler) for sig in STOP_SIGNALS}
-    try:
-        yield signals
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
 
 
 def memory_estimate(n_particles: int, dimension: int, n_snapshots: int) -> int:
