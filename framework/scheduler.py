@@ -212,7 +212,8 @@ class Simulation:
             record.update(mass=ds["mass"].values[present], ids=ids,
                           fixed=ds["boundary"].values[present].astype(bool), time=float(snap["time"]),
                           step=int(snap["snapshot_step"]))
-            record["extra"] = {name: (ds[name].dims[1:], snap[name].values, dict(ds[name].attrs))
+            record["extra"] = {name: (ds[name].dims[1:], snap[name].values[present] if ds[name].dims[1:2] == (
+                "particle",) else snap[name].values, dict(ds[name].attrs))
                                for name in ds.data_vars if name in ds.attrs.get("snapshot_variables", "").split()}
             sim.snapshots.append(record)
         last = sim.snapshots[-1]
