@@ -463,7 +463,8 @@ class SnapshotWriter:
             follow_umask(tmp)
             os.replace(tmp, self.path)
         except (OSError, RuntimeError) as exc:
-            raise OutputWriteError(f"cannot write {self.path}: {describe_write_error(self.path, exc)}") from exc
+            need = sum(var.nbytes for var in full.variables.values())
+            raise OutputWriteError(f"cannot write {self.path}: {describe_write_error(self.path, exc, need)}") from exc
         finally:
             if tmp is not None:
                 Path(tmp).unlink(missing_ok=True)

@@ -1,7 +1,9 @@
 """Reliability of real `gsph run` processes: compiled caches that follow source edits and
-survive corrupt files, outputs that are never clobbered or shared, signals, up-front checks."""
+survive corrupt files, outputs that are never clobbered or shared, signals, up-front checks,
+and writes that fail for real (a file-size limit, a full cache folder)."""
 
 import os
+import resource
 import shutil
 import signal
 import subprocess
@@ -10,8 +12,8 @@ import time
 
 import numpy as np
 import pytest
-import xarray as xr
 
+from framework.output import open_run
 from tests.conftest import ROOT
 
 TINY = """
@@ -37,8 +39,7 @@ def gsph_run(*args, env=None, timeout=600):
 
 
 def load(path):
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        return ds.load()
+    return open_run(path)
 
 
 def assert_same(a, b):
@@ -293,3 +294,67 @@ def test_impossible_runs_exit_2_at_once(warm, tmp_path):
     assert res.returncode == 2 and "t_end / dt = 0.02 / 1e-09" in res.stderr, res.stderr
     assert "max_steps = 1000" in res.stderr
     assert not list(tmp_path.iterdir())
+
+
+# -- 7. writes that fail ------------------------------------------------------------------------
+def limited_run(limit, *args, env):
+    """``gsph run`` whose files may not grow beyond ``limit`` bytes (RLIMIT_FSIZE; SIGXFSZ
+    ignored, so a write past it fails with EFBIG inside HDF5)."""
+    def preexec():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    return subprocess.run([sys.executable, "-m", "framework.cli", "run", *map(str, args)], cwd=ROOT,
+                          env={**os.environ, **env}, capture_output=True, text=True, timeout=600,
+                          preexec_fn=preexec)
+
+
+def test_file_size_limit_mid_run_fails_named_keeps_the_file_and_resumes_bitwise(warm, tmp_path):
+    full, out = tmp_path / "full.nc", tmp_path / "cut.nc"
+    more = ("--set", "run.snapshots=40")
+    assert gsph_run(warm["cfg"], "-o", full, *more, env=warm["env"]).returncode == 0
+    res = limited_run(full.stat().st_size * 6 // 10, warm["cfg"], "-o", out, *more, env=warm["env"])
+    assert res.returncode == 1 and "Traceback" not in res.stderr, res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1 and "File too large (EFBIG)" in res.stderr, res.stderr
+    assert str(out) in res.stderr
+    cut = load(out)
+    assert cut.attrs["status"] == "failed" and "EFBIG" in cut.attrs["message"]
+    assert 1 <= cut.sizes["time"] < 40 and cut.attrs["steps"] == cut.sizes["step"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cut.nc", "full.nc"]  # no temporary file left
+    res = gsph_run("--resume", out, env=warm["env"])
+    assert res.returncode == 0, res.stderr
+    resumed, ref = load(out), load(full)
+    assert resumed.attrs["status"] == "completed" and resumed.sizes == ref.sizes
+    assert_same(resumed, ref)
+
+
+def test_first_write_that_fails_names_the_path_and_the_cause(warm, tmp_path):
+    out = tmp_path / "first.nc"
+    res = limited_run(2048, warm["cfg"], "-o", out, env=warm["env"])
+    assert res.returncode == 1 and "Traceback" not in res.stderr and "HDF error" not in res.stderr, res.stderr
+    assert f"cannot write {out}: File too large (EFBIG)" in res.stderr, res.stderr
+    assert not out.exists() and [p.name for p in tmp_path.iterdir()] == []
+
+
+def test_full_cache_folder_runs_uncached_with_one_warning(tmp_path):
+    """A GSPH_CACHE_DIR on a full tmpfs: one warning line, the run completes, no file left."""
+    cache = tmp_path / "jit"
+    cache.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(cache)],
+                                           capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here")
+    try:
+        fd = os.open(cache / "filler", os.O_WRONLY | os.O_CREAT)
+        with pytest.raises(OSError):
+            while True:
+                os.write(fd, b"\0" * 4096)
+        os.close(fd)
+        cfg = tmp_path / "tiny.toml"
+        cfg.write_text(TINY.format(riemann="hllc"))
+        res = gsph_run(cfg, "-o", tmp_path / "out.nc", env={"GSPH_CACHE_DIR": str(cache)})
+        assert res.returncode == 0, res.stderr
+        assert res.stderr.count("warning:") == 1 and "Traceback" not in res.stderr, res.stderr
+        assert "cannot write the compiled cache" in res.stderr and "(ENOSPC); running uncached" in res.stderr
+        assert [p.name for p in cache.rglob("*") if p.is_file()] == ["filler"]
+    finally:
+        subprocess.run(["umount", str(cache)], check=True)
