@@ -73,13 +73,12 @@ def run_one(label: str, cfg: dict, out: Path, threads: int) -> dict:
 
 
 def numbers(label: str, path: Path) -> dict:
-    import xarray as xr  # noqa: PLC0415
-
+    from framework.output import open_run  # noqa: PLC0415
     from problems.black_hole import summary  # noqa: PLC0415
 
-    with xr.open_dataset(path, engine="netcdf4") as ds:  # the per-particle arrays are not needed here
-        particles_ever = int(ds.sizes["particle"])
-        ds = ds.drop_vars([name for name, var in ds.variables.items() if "particle" in var.dims]).load()
+    ds = open_run(path)
+    particles_ever = int(ds.sizes["particle"])
+    ds = ds.drop_vars([name for name, var in ds.variables.items() if "particle" in var.dims])
     out = {"label": label, "path": str(path), "status": ds.attrs["status"], "message": ds.attrs.get("message", ""),
            "wall_time": float(ds.attrs["wall_time"]),
            "steps": int(ds.attrs["steps"]), "final_time": float(ds.attrs["final_time"]),
@@ -155,17 +154,12 @@ def main(argv=None) -> int:
     print(report(rows))
     (out / "summary.json").write_text(json.dumps(rows, indent=1, default=float))
     if args.figures:
-        import xarray as xr  # noqa: PLC0415
-
+        from framework.output import open_run  # noqa: PLC0415
         from problems.black_hole.plots import save_figures  # noqa: PLC0415
 
-        runs = {row["label"]: xr.open_dataset(row["path"], engine="netcdf4") for row in rows if "path" in row}
-        try:  # opened lazily: the figures read the particles of two snapshots per run
-            for path in save_figures(runs, args.figures, prefix="black_hole"):
-                print("figure:", path)
-        finally:
-            for ds in runs.values():
-                ds.close()
+        runs = {row["label"]: open_run(row["path"]) for row in rows if "path" in row}
+        for path in save_figures(runs, args.figures, prefix="black_hole"):
+            print("figure:", path)
     print(f"total wall time {time.perf_counter() - t0:.0f} s")
     return 0
 

@@ -67,10 +67,9 @@ def run_once(args: list[str], cache: Path, out: Path) -> dict:
     if proc.returncode != 0 or line is None:
         raise RuntimeError(f"gsph run {' '.join(args)} failed: {proc.stderr.strip()[-500:]}")
     info = json.loads(line[6:])
-    import xarray as xr  # noqa: PLC0415
+    from framework.output import open_run  # noqa: PLC0415
 
-    with xr.open_dataset(out, engine="netcdf4") as ds:
-        startup = float(ds.attrs["startup_time"])
+    startup = float(open_run(out).attrs["startup_time"])
     return {"to_first_step": info["first_step"] - t0, "startup_time": startup, "process": t_end - t0}
 
 

@@ -11,6 +11,8 @@ Sections (all by default, or ``--only``):
 - ``startup``  cold (empty caches) and warm ``gsph run`` of the Sod example;
 - ``memory``   peak memory per particle in 2D (N = 1e5; 1e6 with --large);
 - ``riemann``  star-solver throughput (bench/riemann_throughput.py, short);
+- ``io``       snapshot I/O ratios: reading positions vs density, a 200- vs a 2-snapshot run,
+               the ragged black-hole file vs the dense layout (bench/io.py);
 - ``reproductions`` the long reproductions the test suite leaves out (``pytest -m slow``):
                each test's outcome and duration.
 
@@ -28,7 +30,7 @@ import math
 import time
 from pathlib import Path
 
-SECTIONS = ("targets", "steps", "ceiling", "threads", "startup", "memory", "riemann", "reproductions")
+SECTIONS = ("targets", "steps", "ceiling", "threads", "startup", "memory", "riemann", "io", "reproductions")
 DEFAULT_OUT = Path(__file__).resolve().parent / "results.json"
 
 
@@ -177,6 +179,15 @@ def _riemann(args):
     return rows
 
 
+def _io(args):
+    from bench.io import measure  # noqa: PLC0415
+
+    rows = measure(quick=args.quick)
+    for r in rows:
+        _log(f"  {r['row']:<6} ratio {r['ratio']:.3f} (target <= {r['target']:g})")
+    return rows
+
+
 def _reproductions(args):
     """``pytest -m slow`` in a child process (its own numba threads), one row per test."""
     import subprocess  # noqa: PLC0415
@@ -201,7 +212,7 @@ def _reproductions(args):
 
 _SECTIONS = {"targets": lambda a: run_targets(a.quick), "steps": _steps, "ceiling": _ceiling,
              "threads": _threads, "startup": _startup, "memory": _memory, "riemann": _riemann,
-             "reproductions": _reproductions}
+             "io": _io, "reproductions": _reproductions}
 
 
 # -- targets ------------------------------------------------------------------------------------
@@ -256,6 +267,8 @@ def targets(sections: dict) -> list[dict]:
     for r in sections.get("startup", {}).get("rows", []):
         add(f"warm gsph run, {r['command']}: to the first step", r["warm"]["to_first_step"], 3.0, "s")
         add(f"cold gsph run, {r['command']}: to the first step", r["cold"]["to_first_step"], 30.0, "s")
+    for r in sections.get("io", {}).get("rows", []):
+        add(f"I/O ratio: {r['row']}", r["ratio"], r["target"], "x")
     mem = sections.get("memory", {}).get("rows", [])
     if mem:
         top = max(r["n_particles"] for r in mem)

@@ -9,10 +9,9 @@ import time
 
 import numpy as np
 import pytest
-import xarray as xr
 
 from framework.hookspecs import hookimpl
-from framework.output import SnapshotWriter
+from framework.output import SnapshotWriter, open_run
 from framework.registry import get_plugin_manager
 from framework.scheduler import Simulation
 from tests.conftest import ROOT
@@ -37,8 +36,7 @@ def write_config(tmp_path, n=200, cfl=0.3, snapshots=6, extra=""):
 
 
 def load(path):
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        return ds.load()
+    return open_run(path)
 
 
 def test_written_file_equals_in_memory_dataset(tmp_path):
