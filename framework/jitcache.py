@@ -238,7 +238,7 @@ def install() -> None:
         try:
             save_overload(self, sig, data)
         except OSError as exc:  # numba removed its temporary file
-            unwritable(self._cache_path, exc)  # noqa: SLF001
+            unwritable(self._cache_path, exc)
 
     caching.Cache.save_overload = _save_overload
 
