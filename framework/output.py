@@ -171,16 +171,16 @@ def _open_stored(path: str | Path) -> xr.Dataset:
     try:
         ds = xr.open_dataset(path, engine="netcdf4")
     except (OSError, ValueError, RuntimeError) as exc:
-        raise ValueError(f"{path} is not a gsph run output (cannot read it as netCDF: {exc})") from None
+        raise ValueError(f"{path} is not the output of a gsph run (cannot read it as netCDF: {exc})") from None
     if "config" not in ds.attrs or "time" not in ds.dims or "density" not in ds:
         ds.close()
-        raise ValueError(f"{path} is not a gsph run output (it has no snapshots of a run's 'config')")
+        raise ValueError(f"{path} is not the output of a gsph run (it has no snapshots of a run's 'config')")
     return ds
 
 
 def open_run(path: str | Path) -> xr.Dataset:
     """The output of one run, loaded into memory, in the (time, particle) view of the schema,
-    whatever the layout of the file (ValueError, one line, if it is not a gsph run output)."""
+    whatever the layout of the file (ValueError, one line, if it is not the output of a gsph run)."""
     with _open_stored(path) as stored:
         return to_dense(stored.load())
 

@@ -126,10 +126,10 @@ def test_not_a_gsph_output_fails_with_one_line(tmp_path):
     other = tmp_path / "other.nc"
     xr.Dataset({"a": ("x", np.arange(3.0))}).to_netcdf(other, engine="netcdf4")
     for path in (text, other, tmp_path / "missing.nc"):
-        with pytest.raises(ValueError, match="is not a gsph run output") as info:
+        with pytest.raises(ValueError, match="is not the output of a gsph run") as info:
             open_run(path)
         assert "\n" not in str(info.value)
-        with pytest.raises(ValueError, match="is not a gsph run output"):
+        with pytest.raises(ValueError, match="is not the output of a gsph run"):
             snapshot(path)
 
 
