@@ -1,4 +1,4 @@
-"""Command line: ``gsph run | list | compare | report | plot | bench``.
+"""Command line: ``gsph run | list | compare | report | plot | export | bench``.
 
 Bad input (unreadable file, invalid config, unwritable output, an existing output without
 ``--overwrite``, an output another run is writing) prints one line to stderr and exits
@@ -43,6 +43,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="progress bar (default: only on a terminal)")
     sub.add_parser("list", help="list registered components with their descriptions and plugins")
     _add_study_commands(sub)
+    _add_export_command(sub)
     _add_bench_command(sub)
     return p
 
@@ -55,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
             return _bench(argv[1:])
         args = _parser().parse_args(argv)
         code = {"run": _run, "list": _list, "compare": _compare, "report": _report,
-                "plot": _plot}[args.command](args)
+                "plot": _plot, "export": _export}[args.command](args)
         sys.stdout.flush()  # inside the try: a closed pipe is handled below, not at exit
         return code
     except CLIError as exc:
@@ -357,6 +358,30 @@ def _load_plot_input(path: str):
         raise CLIError(f"{path} is neither a study output (`gsph compare`) nor a run output with a snapshot "
                        "(`gsph run`)")
     return ds
+
+
+# -- ParaView files: gsph export ----------------------------------------------------------------
+def _add_export_command(sub) -> None:
+    e = sub.add_parser("export", help="write a run output as ParaView files: VTU snapshots with a PVD "
+                       "collection, or one XDMF time series")
+    e.add_argument("results", help="run output written by `gsph run` (netCDF)")
+    e.add_argument("--format", required=True, choices=("vtu", "xdmf"),
+                   help="vtu: one .vtu per snapshot and a .pvd of their times; xdmf: one .xdmf file")
+    e.add_argument("-o", "--output", metavar="OUT", help="the .pvd or .xdmf path (default: RESULTS.pvd or "
+                   "RESULTS.xdmf; the .vtu files go beside it)")
+    e.add_argument("--time", type=float, nargs="+", metavar="T", help="only the snapshots at these stored "
+                   "times (default: every snapshot)")
+
+
+def _export(args) -> int:
+    from framework.export import ExportError, export  # noqa: PLC0415
+
+    try:
+        files = export(args.results, args.format, args.output, args.time)
+    except ExportError as exc:
+        raise CLIError(f"gsph export: {exc}") from None
+    print(f"{len(files) - (args.format == 'vtu')} snapshot(s) -> {files[0]}")
+    return 0
 
 
 # -- benchmarks: gsph bench ----------------------------------------------------------------------
