@@ -15,6 +15,13 @@ continue it beyond an end (boundary layers).
   in 1D the lattice (the 1D close packing).
 - :func:`glass`: a relaxed glass (below), cached on disk.
 
+Two blocks build shock tubes and other problems with boundary particles from these:
+
+- :func:`tube`: the 1D equal-mass lattice of a tube of piecewise-constant density, with
+  fixed boundary layers continuing the end spacings beyond both ends.
+- :func:`beyond`: the copies of an arrangement shifted by its region's length along one
+  axis, beyond one end and within a given depth (boundary layers in 2D and 3D).
+
 Glass relaxation: start from the lattice with every particle displaced by a uniform
 random fraction in [-1/2, 1/2) of the spacing (seeded), in units of the lattice cells
 and periodic along every axis; at each iteration compute the summation density
@@ -32,6 +39,7 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numba
@@ -187,3 +195,65 @@ def arrange(name: str, lower, upper, spacing: float, periodic=None) -> np.ndarra
     if name not in NAMES:
         raise ValueError(f"unknown arrangement {name!r}; valid: {', '.join(NAMES)}")
     return {"lattice": lattice, "hexagonal": hexagonal, "glass": glass}[name](lower, upper, spacing, periodic)
+
+
+@dataclass(frozen=True)
+class Tube:
+    """The particles of :func:`tube`, ordered along x: positions, masses, the segment of each
+    particle (boundary layers belong to the end segments), fixed flags, each segment's spacing."""
+
+    x: np.ndarray
+    mass: np.ndarray
+    segment: np.ndarray
+    fixed: np.ndarray
+    spacing: np.ndarray
+
+
+def tube(edges, densities, n: int, layers: int = 0) -> Tube:
+    """``n`` equal-mass particles on [edges[0], edges[-1]] with density ``densities[k]`` on
+    [edges[k], edges[k+1]], and ``layers`` fixed particles beyond each end.
+
+    The mass is m = sum_k rho_k L_k / n; segment k holds n_k = round(rho_k L_k / m) particles
+    (at least one each; the last segment takes the remainder) at the spacing dx_k = L_k / n_k,
+    and each particle carries m_k = rho_k dx_k (equal masses up to the rounding of the n_k).
+    The boundary layers continue the end segments' lattices.
+    """
+    edges, rho = np.asarray(edges, float), np.asarray(densities, float)
+    k = rho.size
+    if edges.shape != (k + 1,) or not np.all(np.diff(edges) > 0) or not np.all(rho > 0):
+        raise ValueError(f"a tube needs increasing edges around each of its {k} segments and densities > 0")
+    if n < k:
+        raise ValueError(f"a tube of {k} segments needs at least {k} particles, got {n}")
+    lengths = [edges[i + 1] - edges[i] for i in range(k)]
+    mass = sum(rho[i] * lengths[i] for i in range(k)) / n
+    counts: list[int] = []
+    for i in range(k - 1):
+        counts.append(min(max(int(round(rho[i] * lengths[i] / mass)), 1), n - sum(counts) - (k - 1 - i)))
+    counts.append(n - sum(counts))
+    dx = np.array([lengths[i] / counts[i] for i in range(k)])
+    x = [edges[0] - (np.arange(layers)[::-1] + 0.5) * dx[0]]
+    x += [edges[i] + (np.arange(counts[i]) + 0.5) * dx[i] for i in range(k)]
+    x += [edges[-1] + (np.arange(layers) + 0.5) * dx[-1]]
+    segment = np.concatenate([np.zeros(layers, np.int64)] + [np.full(c, i, np.int64) for i, c in enumerate(counts)]
+                             + [np.full(layers, k - 1, np.int64)])
+    fixed = np.zeros(segment.size, bool)
+    fixed[:layers] = True
+    fixed[segment.size - layers:] = True
+    return Tube(np.concatenate(x), (rho * dx)[segment], segment, fixed, dx)
+
+
+def beyond(positions, lower, upper, axis: int, side: int, depth: float) -> np.ndarray:
+    """Copies of ``positions`` (an arrangement of the region [lower, upper)) shifted by the
+    region's length L along ``axis``, k = 1, 2, ... times towards ``side`` (-1: below the
+    lower end, +1: above the upper end), keeping those within ``depth`` of that end."""
+    positions = np.asarray(positions, float)
+    lo, hi = float(lower[axis]), float(upper[axis])
+    length = hi - lo
+    copies = int(np.ceil(depth / length))
+    shift = np.zeros(positions.shape[1])
+    shifted = []
+    for k in range(1, copies + 1):
+        shift[axis] = side * k * length
+        shifted.append(positions + shift)
+    ends = np.concatenate(shifted + [np.zeros((0, positions.shape[1]))])
+    return ends[(ends[:, axis] > lo - depth) & (ends[:, axis] < hi + depth)]

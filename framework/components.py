@@ -15,7 +15,7 @@ import typing
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, ValidationInfo, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from framework.codegen import JitFunction, bind
 
@@ -68,6 +68,19 @@ class Params(NumbersOnly):
     non-finite floats TOML can spell (``inf``, ``nan``) and numbers given as strings or booleans."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class State(Params):
+    """A uniform ideal-gas state in a configuration: density, velocity along x, pressure."""
+
+    density: float = Field(gt=0)
+    velocity: float = 0.0
+    pressure: float = Field(gt=0)
+
+    @property
+    def primitive(self) -> tuple[float, float, float]:
+        """(rho, u, p), the form the exact Riemann solver takes."""
+        return (self.density, self.velocity, self.pressure)
 
 
 class Component:
@@ -223,7 +236,9 @@ class Integrator(Component):
 class Problem(Component):
     """A scene: dimension, initial particles, boundaries, source terms, exact solution.
 
-    ``Params`` may carry a ``preset`` field; explicit values override the preset.
+    ``Params`` may carry a ``preset`` field; explicit values override the preset. A problem
+    whose presets are the dict ``presets`` (preset name -> parameter values) takes more from
+    plugins through :meth:`add_preset`; a subclass shares its parent's unless it sets its own.
     """
 
     kind = "problem"
@@ -235,6 +250,28 @@ class Problem(Component):
     #: kernel used when the config names none, instead of the method's ``default_kernel``
     #: (a problem whose geometry is sized for one kernel; None: the method's)
     default_kernel: ClassVar[str | None] = None
+
+    #: preset name -> the values of the parameters it sets (those a config leaves unset)
+    presets: ClassVar[dict[str, dict]] = {}
+
+    @classmethod
+    def add_preset(cls, name: str, values: dict) -> None:
+        """Add the preset ``name`` with parameter ``values`` (validated now, as explicit
+        parameters); ValueError if the problem takes no presets or ``name`` is taken by other
+        values (adding the same values again changes nothing)."""
+        if cls.presets is Problem.presets or "preset" not in cls.Params.model_fields:
+            raise ValueError(f"problem {cls.name!r} takes no presets from plugins")
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"a preset name is a non-empty string, got {name!r}")
+        if "preset" in values:
+            raise ValueError(f"preset {name!r} of problem {cls.name!r} cannot set `preset`")
+        checked = cls.Params(**values)
+        values = {key: getattr(checked, key) for key in values}
+        if name in cls.presets:
+            if cls.presets[name] == values:
+                return
+            raise ValueError(f"problem {cls.name!r} already has a preset {name!r}")
+        cls.presets[name] = values
 
     @property
     def gamma(self) -> float:

@@ -14,7 +14,7 @@ dy = sqrt(dx_L dx_R). ``arrangement`` places the particles:
 
 Boundary particles (fixed) continue the arrangement ``boundary_layers`` spacings beyond
 both ends (for ``"rows"``: each row, as in 1D; otherwise copies of the half shifted by
-its length). With ``jitter`` > 0 every fluid particle is displaced by a uniform random
+its length, :func:`framework.arrangements.beyond`). With ``jitter`` > 0 every fluid particle is displaced by a uniform random
 fraction in [-jitter, jitter] of its spacing along each axis (seeded by ``seed``),
 density and pressure unchanged. Particle ids run along y fastest: for ``"rows"`` id =
 column * rows + row; otherwise by x, then y. ``exact`` is the 1D exact solution along x.
@@ -27,7 +27,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from framework.arrangements import arrange
+from framework.arrangements import arrange, beyond
 from framework.hookspecs import hookimpl
 from framework.particles import ParticleSet
 from problems.sod import Sod, SodParams
@@ -65,17 +65,14 @@ class Sod2D(Sod):
         width = prm.rows * dy
         mass = prm.left.density * dx_l * dy
         parts = []
-        for lo, hi, outward, rho in ((a, x0, -1.0, prm.left.density), (x0, b, 1.0, prm.right.density)):
+        for lo, hi, side, rho in ((a, x0, -1, prm.left.density), (x0, b, 1, prm.right.density)):
             s = float(np.sqrt(mass / rho))
             fluid = arrange(prm.arrangement, (lo, 0.0), (hi, width), s, (False, True))
             m = rho * (hi - lo) * width / len(fluid)
-            copies = int(np.ceil(nb * s / (hi - lo)))
-            ends = np.concatenate([fluid + [outward * k * (hi - lo), 0.0] for k in range(1, copies + 1)]
-                                  + [np.zeros((0, 2))])
-            ends = ends[(ends[:, 0] > lo - nb * s) & (ends[:, 0] < hi + nb * s)]
+            ends = beyond(fluid, (lo, 0.0), (hi, width), 0, side, nb * s)
             for x, fixed in ((fluid, False), (ends, True)):
                 parts.append((x, np.full(len(x), m), np.full(len(x), s), np.full(len(x), fixed),
-                              np.full(len(x), outward < 0)))
+                              np.full(len(x), side < 0)))
         x = np.concatenate([p[0] for p in parts])
         order = np.lexsort((x[:, 1], x[:, 0]))
         x, m, s, fixed, left = (np.concatenate([p[i] for p in parts])[order] for i in range(5))

@@ -18,7 +18,8 @@ CASES = {
             "run": {"t_end": 0.05, "snapshots": 3}},
     "sod-2d": {"problem": {"name": "sod-2d", "preset": "standard", "n_particles": 40, "rows": 24},
                "method": "av-sph", "run": {"t_end": 0.02, "snapshots": 2}},
-    "black-hole": {"problem": {"name": "black-hole", "preset": "fast", "n_azimuth": 16, "t_end": 40.0},
+    "black-hole": {"problem": {"name": "black-hole", "preset": "fast", "n_azimuth": 16, "t_end": 300.0,
+                                "initial": "empty"},
                    "method": "gsph-method2", "run": {"snapshots": 3}},
 }
 
