@@ -256,15 +256,18 @@ class Problem(Component):
 
     @classmethod
     def add_preset(cls, name: str, values: dict) -> None:
-        """Add the preset ``name`` with parameter ``values`` (validated now, as explicit
-        parameters); ValueError if the problem takes no presets or ``name`` is taken by other
-        values (adding the same values again changes nothing)."""
+        """Add the preset ``name`` with parameter ``values``: the parameters every preset of the
+        problem sets, validated now as explicit parameters. ValueError if the problem takes no
+        presets, the parameters differ, or ``name`` is taken by other values (adding the same
+        values again changes nothing)."""
         if cls.presets is Problem.presets or "preset" not in cls.Params.model_fields:
             raise ValueError(f"problem {cls.name!r} takes no presets from plugins")
         if not isinstance(name, str) or not name:
             raise ValueError(f"a preset name is a non-empty string, got {name!r}")
-        if "preset" in values:
-            raise ValueError(f"preset {name!r} of problem {cls.name!r} cannot set `preset`")
+        keys = set(next(iter(cls.presets.values()), values))
+        if set(values) != keys:
+            raise ValueError(f"preset {name!r} of problem {cls.name!r} must set exactly {', '.join(sorted(keys))}; "
+                             f"got {', '.join(sorted(values))}")
         checked = cls.Params(**values)
         values = {key: getattr(checked, key) for key in values}
         if name in cls.presets:

@@ -61,6 +61,18 @@ def check(ds, k, t, points, data):
         np.testing.assert_array_equal(got, values, err_msg=name)
 
 
+def read_xdmf(path):
+    """(time, points, cells, point data) of every grid of an XDMF temporal collection."""
+    steps = []
+    with meshio.xdmf.TimeSeriesReader(path) as reader:
+        for k in range(reader.num_steps):
+            reader.mesh_grid = reader.collection[k]  # every snapshot carries its own particles
+            points, cells = reader.read_points_cells()
+            t, data, _ = reader.read_data(k)
+            steps.append((t, points, cells, data))
+    return steps
+
+
 @pytest.mark.parametrize("case", list(CASES))
 def test_vtu_snapshots_and_pvd_equal_the_output(runs, case, tmp_path, capsys):
     out = tmp_path / f"{case}.pvd"
@@ -83,14 +95,11 @@ def test_xdmf_time_series_equals_the_output(runs, case, tmp_path, capsys):
     out = tmp_path / f"{case}.xdmf"
     assert main(["export", str(runs[case]), "--format", "xdmf", "-o", str(out)]) == 0, capsys.readouterr().err
     ds = open_run(runs[case])
-    with meshio.xdmf.TimeSeriesReader(out) as reader:
-        assert reader.num_steps == ds.sizes["time"]
-        for k in range(reader.num_steps):
-            reader.mesh_grid = reader.collection[k]  # every snapshot carries its own particles
-            points, cells = reader.read_points_cells()
-            t, data, _ = reader.read_data(k)
-            assert cells[0].type == "vertex"
-            check(ds, k, t, points, data)
+    steps = read_xdmf(out)
+    assert len(steps) == ds.sizes["time"]
+    for k, (t, points, cells, data) in enumerate(steps):
+        assert [c.type for c in cells] == ["vertex"] and len(cells[0].data) == len(points)
+        check(ds, k, t, points, data)
 
 
 def test_default_paths_and_selected_times(runs, tmp_path, capsys):
@@ -101,8 +110,7 @@ def test_default_paths_and_selected_times(runs, tmp_path, capsys):
     assert main(["export", str(source), "--format", "vtu", "--time", f"{t:.12g}"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sod.nc", "sod.pvd", "sod_0001.vtu"]
     assert main(["export", str(source), "--format", "xdmf", "--time", "0", str(t)]) == 0
-    with meshio.xdmf.TimeSeriesReader(tmp_path / "sod.xdmf") as reader:
-        assert [reader.read_data(k)[0] for k in range(reader.num_steps)] == [0.0, t]
+    assert [step[0] for step in read_xdmf(tmp_path / "sod.xdmf")] == [0.0, t]
     assert "snapshot(s) ->" in capsys.readouterr().out
 
 

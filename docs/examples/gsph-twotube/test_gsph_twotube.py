@@ -54,5 +54,5 @@ def test_lax_is_a_sod_preset():
 def test_a_taken_preset_name_is_an_error():
     sod = framework.get_component("problem", "sod")
     with pytest.raises(ValueError, match="already has a preset 'paper'"):
-        sod.add_preset("paper", {"t_end": 1.0})
+        sod.add_preset("paper", sod.presets["standard"])
     sod.add_preset("lax", sod.presets["lax"])  # the same values again: nothing changes
