@@ -40,3 +40,10 @@ def test_the_example_is_listed_with_its_origin(tmp_path):
     line = next(l for l in res.stdout.splitlines() if "two-tube" in l)
     assert "Two shock tubes side by side" in line and line.rstrip().endswith("[gsph-twotube (gsph_twotube)]")
     assert "warning" not in res.stderr
+
+
+def test_the_plugin_guide_shows_the_example_verbatim():
+    codes = (ROOT / "docs" / "plugins.md").read_text()
+    for name in ("pyproject.toml", "gsph_twotube.py"):
+        assert f"\n{(EXAMPLE / name).read_text()}```" in codes, (
+            f"docs/plugins.md must show docs/examples/gsph-twotube/{name} verbatim in one code block")
