@@ -14,10 +14,11 @@ dy = sqrt(dx_L dx_R). ``arrangement`` places the particles:
 
 Boundary particles (fixed) continue the arrangement ``boundary_layers`` spacings beyond
 both ends (for ``"rows"``: each row, as in 1D; otherwise copies of the half shifted by
-its length, :func:`framework.arrangements.beyond`). With ``jitter`` > 0 every fluid particle is displaced by a uniform random
-fraction in [-jitter, jitter] of its spacing along each axis (seeded by ``seed``),
-density and pressure unchanged. Particle ids run along y fastest: for ``"rows"`` id =
-column * rows + row; otherwise by x, then y. ``exact`` is the 1D exact solution along x.
+its length, :func:`framework.arrangements.beyond`). With ``jitter`` > 0 every fluid
+particle is displaced by a uniform random fraction in [-jitter, jitter] of its spacing
+along each axis (seeded by ``seed``), density and pressure unchanged. Particle ids run
+along y fastest: for ``"rows"`` id = column * rows + row; otherwise by x, then y.
+``exact`` is the 1D exact solution along x.
 """
 
 from __future__ import annotations
