@@ -11,7 +11,7 @@ paper's Figs. 3-4), ``standard`` (1, 1 | 0.125, 0.1, t = 0.2 on [-0.5, 0.5]), ev
 state in :mod:`problems.riemann_states` (Toro's tests 1-5, the vacuum-generating one),
 and those plugins add (``Sod.add_preset``; ``sod-2d`` shares them).
 The exact solution is the exact Riemann solver's sample at (x - interface) / t
-(:func:`framework.exact.riemann_profile`).
+(:func:`problems.analytic.riemann.riemann_profile`).
 """
 
 from __future__ import annotations
@@ -21,9 +21,9 @@ from pydantic import Field, field_validator, model_validator
 
 from framework.arrangements import tube
 from framework.components import Params, Problem, State
-from framework.exact import riemann_profile
 from framework.hookspecs import hookimpl
 from framework.particles import ParticleSet
+from problems.analytic.riemann import riemann_profile
 from problems.riemann_states import STATES
 
 ALIASES = {"paper": "sod-paper", "standard": "sod-standard"}

@@ -1,5 +1,5 @@
 """The public blocks problems are built from (framework.arrangements.tube / beyond,
-framework.components.State, framework.exact) and presets added to a problem (Problem.add_preset)."""
+framework.components.State, problems.analytic.riemann) and presets added to a problem (Problem.add_preset)."""
 
 import numpy as np
 import pytest
@@ -7,8 +7,8 @@ from pydantic import ValidationError
 
 from framework.arrangements import beyond, lattice, tube
 from framework.components import Params, Problem, State
-from framework.exact import riemann_profile, riemann_waves
 from plugins.riemann.exact import sample
+from problems.analytic.riemann import riemann_profile, riemann_waves
 from problems.sod import PRESETS, Sod
 from problems.sod_2d import Sod2D
 

@@ -10,9 +10,9 @@ into the low-density gas and meet at t = 0.14.
 
 Built from gsph's public blocks only: the equal-mass lattice with boundary layers
 (``framework.arrangements.tube``), ``framework.components.State`` for the states, and the
-exact Riemann profile and wave pattern (``framework.exact``). ``gsph_register`` also adds
-the preset ``lax`` to ``sod`` (Lax 1954: 0.445, 0.698, 3.528 | 0.5, 0, 0.571 on [0, 1],
-t = 0.13; Toro 2009 uses the same states).
+exact Riemann profile and wave pattern (``problems.analytic.riemann``). ``gsph_register``
+also adds the preset ``lax`` to ``sod`` (Lax 1954: 0.445, 0.698, 3.528 | 0.5, 0, 0.571 on
+[0, 1], t = 0.13; Toro 2009 uses the same states).
 """
 
 import numpy as np
@@ -20,9 +20,9 @@ from pydantic import Field, model_validator
 
 from framework.arrangements import tube
 from framework.components import Params, Problem, State
-from framework.exact import riemann_profile, riemann_waves
 from framework.hookspecs import hookimpl
 from framework.particles import ParticleSet
+from problems.analytic.riemann import riemann_profile, riemann_waves
 
 SOD_LEFT, SOD_RIGHT = State(density=1.0, pressure=1.0), State(density=0.125, pressure=0.1)
 LAX = {"left": {"density": 0.445, "velocity": 0.698, "pressure": 3.528},

@@ -1,4 +1,4 @@
-"""Exact solutions for a problem's ``exact``: the self-similar profile of a 1D Riemann problem.
+"""The exact solution of a 1D Riemann problem, as a problem's ``exact`` returns it (shock tubes).
 
 :func:`riemann_profile` samples the exact solution of the ideal-gas Riemann problem with
 states ``left``, ``right`` (each (rho, u, p)) meeting at ``x0`` at t = 0, at the points ``x``
@@ -15,7 +15,7 @@ import numpy as np
 
 def riemann_profile(x, t: float, left, right, x0: float = 0.0, gamma: float = 1.4) -> dict[str, np.ndarray]:
     """``{"density", "velocity", "pressure"}`` at the points ``x`` (any shape) and time ``t``."""
-    from plugins.riemann.exact import sample  # noqa: PLC0415 (numba: keeps `import framework` light)
+    from plugins.riemann.exact import sample  # noqa: PLC0415 (numba: importing a problem stays light)
 
     x = np.asarray(x, float)
     if t <= 0:
