@@ -389,7 +389,7 @@ def bad_command_lines(draw, cfg: Path, other: Path):
     if kind == "no-command":
         return [], ["required: command"]
     if kind == "unknown-command":
-        word = draw(words.filter(lambda w: w not in ("run", "list", "compare", "report", "plot", "bench")))
+        word = draw(words.filter(lambda w: w not in ("run", "list", "compare", "report", "plot", "export", "bench")))
         return [word], ["invalid choice", word]
     if kind == "unknown-option":
         opt = "--" + draw(identifiers.filter(lambda o: not any(
