@@ -371,13 +371,14 @@ def _add_export_command(sub) -> None:
                    "RESULTS.xdmf; the .vtu files go beside it)")
     e.add_argument("--time", type=float, nargs="+", metavar="T", help="only the snapshots at these stored "
                    "times (default: every snapshot)")
+    e.add_argument("--overwrite", action="store_true", help="replace existing files")
 
 
 def _export(args) -> int:
     from framework.export import ExportError, export  # noqa: PLC0415
 
     try:
-        files = export(args.results, args.format, args.output, args.time)
+        files = export(args.results, args.format, args.output, args.time, args.overwrite)
     except ExportError as exc:
         raise CLIError(f"gsph export: {exc}") from None
     print(f"{len(files) - (args.format == 'vtu')} snapshot(s) -> {files[0]}")

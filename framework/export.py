@@ -127,9 +127,11 @@ def write_xdmf(ds, indices: list[int], out: Path) -> list[Path]:
     return [out]
 
 
-def export(path: str | Path, fmt: str, out: str | Path | None = None, times=None) -> list[Path]:
+def export(path: str | Path, fmt: str, out: str | Path | None = None, times=None, overwrite: bool = False
+           ) -> list[Path]:
     """Write the snapshots at ``times`` (default: all) of the run output ``path`` as ``fmt``
-    (``"vtu"``: ``out`` is the .pvd, default RUN.pvd; ``"xdmf"``: default RUN.xdmf); returns the files."""
+    (``"vtu"``: ``out`` is the .pvd, default RUN.pvd; ``"xdmf"``: default RUN.xdmf); returns the files.
+    Existing files are replaced only with ``overwrite``."""
     from framework.output import check_output_path  # noqa: PLC0415
 
     if fmt not in FORMATS:
@@ -141,4 +143,8 @@ def export(path: str | Path, fmt: str, out: str | Path | None = None, times=None
         check_output_path(out)
     except OSError as exc:
         raise ExportError(str(exc)) from None
+    pieces = [out.with_name(f"{out.stem}_{k:04d}.vtu") for k in indices] if fmt == "vtu" else []
+    taken = [p for p in (out, *pieces) if p.exists()]
+    if taken and not overwrite:
+        raise ExportError(f"{taken[0]} exists ({len(taken)} file(s) would be replaced); pass --overwrite")
     return (write_vtu if fmt == "vtu" else write_xdmf)(ds, indices, out)

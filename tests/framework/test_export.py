@@ -114,6 +114,17 @@ def test_default_paths_and_selected_times(runs, tmp_path, capsys):
     assert "snapshot(s) ->" in capsys.readouterr().out
 
 
+def test_existing_files_are_replaced_only_with_overwrite(runs, tmp_path, capsys):
+    out = tmp_path / "sod.pvd"
+    assert main(["export", str(runs["sod"]), "--format", "vtu", "-o", str(out)]) == 0
+    stamps = {p: p.stat().st_mtime_ns for p in tmp_path.iterdir()}
+    assert main(["export", str(runs["sod"]), "--format", "vtu", "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "exists" in err[0] and "--overwrite" in err[0], err
+    assert {p: p.stat().st_mtime_ns for p in tmp_path.iterdir()} == stamps
+    assert main(["export", str(runs["sod"]), "--format", "vtu", "-o", str(out), "--overwrite"]) == 0
+
+
 def test_snapshot_holds_every_per_particle_variable(runs):
     ds = open_run(runs["black-hole"])
     _, points, data = snapshot(ds, 1)
