@@ -207,8 +207,12 @@ def _add_figure_options(p, field: bool = True, prefix: str = "") -> None:
 
 def _add_study_commands(sub) -> None:
     c = sub.add_parser("compare", help="run a study (a matrix of variants) into one netCDF file")
-    c.add_argument("study", help="study configuration (TOML): [study], [base], [matrix], [[exclude]], [[include]]")
+    c.add_argument("study", nargs="?", help="study configuration (TOML): [study], [base], [matrix], [[exclude]], "
+                   "[[include]]")
     c.add_argument("-o", "--output", help="output netCDF path (default: [study] output, else STUDY.nc)")
+    c.add_argument("--resume", metavar="OUT.nc", help="continue the study written to OUT.nc that was stopped or "
+                   "killed: run only the variants not finished in OUT.nc.parts (with STUDY.toml: that study, "
+                   "else the stored one)")
     where = c.add_mutually_exclusive_group()
     where.add_argument("--workers", type=_positive_int, metavar="N",
                        help="run the variants on a local Dask cluster of N worker processes")
@@ -259,30 +263,47 @@ def _figure(ds, png: str, args) -> None:
 
 def _compare(args) -> int:
     from framework.config import ConfigError  # noqa: PLC0415
-    from framework.output import write_netcdf  # noqa: PLC0415
-    from framework.study import StudyConfig, compare, table  # noqa: PLC0415
+    from framework.study import StudyConfig, StudyStore, compare, table  # noqa: PLC0415
 
+    if args.study is None and args.resume is None:
+        raise CLIError("gsph compare: give STUDY.toml, or --resume OUT.nc")
+    if args.resume and args.output:
+        raise CLIError("gsph compare: --resume continues OUT.nc in place; -o does not apply")
+    store = StudyStore(args.resume) if args.resume else None
+    if store is not None and not store.exists():
+        raise CLIError(f"cannot resume: {args.resume} has no unfinished study ({store.path} does not exist)")
     try:
-        study = StudyConfig.load(args.study, args.overrides)
+        study = StudyConfig.load(args.study if args.study else store.stored_study(), args.overrides)
     except ConfigError as exc:
         raise CLIError(str(exc)) from None
-    out = args.output or study.study.output or str(Path(args.study).with_suffix(".nc"))
-    _claim(out, args.overwrite, "pass --overwrite to replace it").release()
+    except (OSError, ValueError, KeyError) as exc:
+        raise CLIError(f"cannot resume {args.resume}: {exc}") from None
+    out = args.resume or args.output or study.study.output or str(Path(args.study).with_suffix(".nc"))
     _check_plotting(args.png)
     if args.workers or args.scheduler:
         try:
             import distributed  # noqa: F401, PLC0415
         except ImportError:
             raise CLIError("--workers and --scheduler need dask[distributed]: pip install 'gsph[dist]'") from None
+    lock = _claim(out, args.overwrite or store is not None, "pass --overwrite to replace it")
     try:
-        ds = compare(study, workers=args.workers, scheduler=args.scheduler, progress=args.progress)
-    except ConfigError as exc:  # e.g. an unreachable scheduler
-        raise CLIError(str(exc)) from None
-    write_netcdf(ds, out)
+        if store is None and StudyStore(out).exists() and not args.overwrite:
+            raise CLIError(f"a stopped study of {out} is in {StudyStore(out).path}: continue it with "
+                           f"--resume {out}, or pass --overwrite to start again")
+        try:
+            ds = compare(study, workers=args.workers, scheduler=args.scheduler, progress=args.progress,
+                         output=out, resume=store is not None)
+        except ConfigError as exc:  # e.g. an unreachable scheduler
+            raise CLIError(str(exc)) from None
+        _ignore_stop_signals()  # the study is on disk: a signal from here on changes nothing
+    finally:
+        lock.release()
     print(table(ds, norm=args.norm, weighted=not args.plain))
     n, done = ds.attrs["n_variants"], ds.attrs["n_completed"]
-    print(f"{ds.attrs['status']}: {done} of {n} variants completed in {ds.attrs['wall_time']:.1f} s "
-          f"({ds.attrs['executor']}) -> {out}")
+    resumed = f", {ds.attrs['n_resumed']} of them from the stopped study" if ds.attrs["n_resumed"] else ""
+    print(f"{ds.attrs['status']}: {done} of {n} variants completed{resumed} in {ds.attrs['wall_time']:.1f} s "
+          f"({ds.attrs['executor']}; speed-up {ds.attrs['speedup']:.2f}x over the serial sum "
+          f"{ds.attrs['serial_time']:.1f} s) -> {out}")
     for i in range(n):
         if str(ds["status"].values[i]) == "failed":
             print(f"warning: variant {i} ({ds['label'].values[i]}) failed: {ds['message'].values[i]}",
@@ -290,6 +311,9 @@ def _compare(args) -> int:
     if args.png and done:
         _figure(ds, args.png, args)
     if ds.attrs["status"] == "interrupted":
+        kept = int(sum(str(s) != "interrupted" for s in ds["status"].values))
+        print(f"error: study {ds.attrs['message']}: {kept} of {n} variants finished and are kept; continue with "
+              f"gsph compare --resume {out}", file=sys.stderr)
         return 130
     return 0 if done else 1
 

@@ -9,7 +9,7 @@ black-hole).
 :func:`report_figure` draws, in one figure, for a study:
 
 (a) error against cost, log-log: the chosen error of every completed variant against
-    the wall time of its measured run (compilation excluded). One marker shape per
+    its loop time (start-up and compilation excluded). One marker shape per
     method, one colour per line; a line joins the variants that differ only in
     resolution (``problem.n_particles``), marker size grows with N; the Pareto front
     (no other variant is both cheaper and more accurate) is the grey staircase, its
@@ -31,6 +31,7 @@ import numpy as np
 
 from framework import study as st
 from framework.output import follow_umask
+from framework.study.dataset import pareto_front
 
 MARKERS = {"av-sph": "o", "gsph-method1": "s", "gsph-method2": "^"}
 _OTHER_MARKERS = ("D", "v", "P", "X", "<", ">", "h")
@@ -62,20 +63,8 @@ def _resolution(ds, i: int) -> float:
     return float(st.describe(ds, i)["N"])
 
 
-def pareto_front(cost: np.ndarray, error: np.ndarray) -> np.ndarray:
-    """Indices of the points that no other point beats in both cost and error, by cost."""
-    ok = np.flatnonzero(np.isfinite(cost) & np.isfinite(error) & (cost > 0) & (error > 0))
-    order = ok[np.lexsort((error[ok], cost[ok]))]
-    front, best = [], np.inf
-    for i in order:
-        if error[i] < best:
-            front.append(i)
-            best = error[i]
-    return np.array(front, int)
-
-
 def report_figure(ds, field: str = "density", norm: str = "L1", weighted: bool = True,
-                  cost: str = "wall_time"):
+                  cost: str = "loop_time"):
     """The study report figure (see the module docstring); returns a matplotlib Figure."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: PLC0415
     from matplotlib.figure import Figure  # noqa: PLC0415

@@ -29,22 +29,43 @@ that applies to no variant at all is an error (a typo, not a combination). With
 combination. Every variant is validated as a RunConfig before anything runs.
 
 :func:`compare` runs the variants in-process, on a local Dask cluster, or on an
-existing Dask scheduler (the same :func:`run_variant` task everywhere), and
+existing Dask scheduler (the same :func:`run_variant` task everywhere, longest
+first), writes each finished one to disk at once when given an output (so a killed
+study resumes where it stopped), and
 :func:`assemble` turns the results into one Dataset on a ``variant`` dimension whose
 coordinates are the varied keys, dots replaced by ``_`` (``method.name`` ->
 ``method_name``, ``problem.n_particles`` -> ``problem_n_particles``); :func:`unstack`
 gives method x solver x resolution, :func:`table` the report.
 
 Modules: :mod:`~framework.study.config` (the TOML model and its expansion),
-:mod:`~framework.study.execute` (running variants), :mod:`~framework.study.dataset`
-(the Dataset), :mod:`~framework.study.report` (the table).
+:mod:`~framework.study.execute` (running variants), :mod:`~framework.study.cost`
+(which variant to start first), :mod:`~framework.study.store` (finished variants on
+disk, resume), :mod:`~framework.study.dataset` (the Dataset, the Pareto front),
+:mod:`~framework.study.report` (the table).
 """
 
 from framework.study.config import COMPONENTS, SECTIONS, StudyConfig, StudyError, StudySection, Variant, coord_name
-from framework.study.dataset import FIELDS, NONE, NORMS, PROFILE_FIELDS, assemble, error_names, load, unstack, varied
-from framework.study.execute import STATUS_NOT_RUN, compare, run_variant
+from framework.study.cost import estimate, relative_cost
+from framework.study.dataset import (
+    FIELDS,
+    NONE,
+    NORMS,
+    PARETO_COST,
+    PARETO_ERROR,
+    PROFILE_FIELDS,
+    assemble,
+    error_names,
+    load,
+    pareto_front,
+    pareto_mask,
+    unstack,
+    varied,
+)
+from framework.study.execute import STATUS_NOT_RUN, compare, longest_first, run_variant
 from framework.study.report import describe, table
+from framework.study.store import StudyStore, parts_dir
 
-__all__ = ["COMPONENTS", "FIELDS", "NONE", "NORMS", "PROFILE_FIELDS", "SECTIONS", "STATUS_NOT_RUN", "StudyConfig",
-           "StudyError", "StudySection", "Variant", "assemble", "compare", "coord_name", "describe", "error_names",
-           "load", "run_variant", "table", "unstack", "varied"]
+__all__ = ["COMPONENTS", "FIELDS", "NONE", "NORMS", "PARETO_COST", "PARETO_ERROR", "PROFILE_FIELDS", "SECTIONS",
+           "STATUS_NOT_RUN", "StudyConfig", "StudyError", "StudySection", "StudyStore", "Variant", "assemble",
+           "compare", "coord_name", "describe", "error_names", "estimate", "load", "longest_first", "pareto_front",
+           "pareto_mask", "parts_dir", "relative_cost", "run_variant", "table", "unstack", "varied"]

@@ -57,6 +57,8 @@ class StudySection(NumbersOnly):
         "exact solution's largest pressure jump; 'none': no shock-window errors")
     shock_halfwidth: float = Field(0.05, gt=0, lt=0.5,
                                    description="half-width of the auto window, as a fraction of the domain length")
+    repeat: int = Field(1, ge=1, description="runs of each variant: the cost is their median loop time, "
+                        "the metrics (which must agree bitwise) are the first run's")
     inapplicable: Literal["drop", "error"] = Field(
         "drop", description="keys that do not apply to a variant's components: drop them, or reject the variant")
 
@@ -190,7 +192,7 @@ class Variant:
         return {"index": self.index, "label": self.label, "config": self.config.resolved(),
                 "shock_window": _json(study.study.shock_window),
                 "shock_halfwidth": study.study.shock_halfwidth,
-                "snapshots": study.study.snapshots}
+                "snapshots": study.study.snapshots, "repeat": study.study.repeat}
 
 
 def _json(value):

@@ -24,10 +24,15 @@ NONE = "none"  # coordinate value of a key that does not apply to a variant (str
 _METRICS = {
     "wall_time": ("s", "wall time of the measured run (setup + steps), compilation excluded"),
     "startup_time": ("s", "setup and first step of the measured run (loops already compiled)"),
-    "loop_time": ("s", "time of the steps after the first"),
+    "loop_time": ("s", "time of the steps after the first, without start-up and compilation (median over "
+                  "the repeats): the cost axis"),
+    "loop_time_min": ("s", "shortest loop_time of the repeats"),
+    "loop_time_max": ("s", "longest loop_time of the repeats"),
+    "repeats": ("1", "measured runs of the variant (timings are medians over them, metrics the first run's)"),
     "compile_time": ("s", "one-step warm-up that compiled or loaded the numba loops; 0 when an "
                      "earlier variant in the same process had already done so"),
     "total_time": ("s", "compile_time + wall_time"),
+    "task_time": ("s", "the variant's whole task: warm-up, every repeat and the reductions"),
     "steps": ("1", "time steps taken"),
     "final_time": ("code time", "simulated time reached"),
     "t_end": ("code time", "requested end time"),
@@ -41,7 +46,9 @@ _METRICS = {
     "shock_lo": ("code length", "lower end of the shock window"),
     "shock_hi": ("code length", "upper end of the shock window"),
 }
-_INT_METRICS = ("steps", "numba_threads", "jit_compiles", "jit_compiles_warmup")
+_INT_METRICS = ("steps", "numba_threads", "jit_compiles", "jit_compiles_warmup", "repeats")
+#: the Pareto front stored in the Dataset (variable ``pareto``): this error against this cost
+PARETO_ERROR, PARETO_COST = "L1_density_weighted", "loop_time"
 
 
 def error_names() -> list[str]:
@@ -59,9 +66,34 @@ def _error_attrs(name: str) -> dict:
     return {"units": units, "long_name": f"{norm} error of {field} against the exact solution {where}: {what}"}
 
 
+def pareto_front(cost: np.ndarray, error: np.ndarray) -> np.ndarray:
+    """Indices of the points that no other point beats in both cost and error, by cost."""
+    ok = np.flatnonzero(np.isfinite(cost) & np.isfinite(error) & (cost > 0) & (error > 0))
+    order = ok[np.lexsort((error[ok], cost[ok]))]
+    front, best = [], np.inf
+    for i in order:
+        if error[i] < best:
+            front.append(i)
+            best = error[i]
+    return np.array(front, int)
+
+
+def pareto_mask(cost, error, status) -> np.ndarray:
+    """Per variant: on the Pareto front of ``error`` against ``cost`` among the completed ones."""
+    completed = np.asarray(status).astype(str) == "completed"
+    mask = np.zeros(completed.size, bool)
+    mask[pareto_front(np.where(completed, np.asarray(cost, float), np.nan), np.asarray(error, float))] = True
+    return mask
+
+
 def assemble(study: StudyConfig, variants: list[Variant], results: list[dict], executor: str = "in-process",
-             wall_time: float = float("nan"), interrupted: bool = False):
-    """Results of :func:`run_variant` (in variant order) -> the study Dataset."""
+             wall_time: float = float("nan"), interrupted: bool = False, message: str = "",
+             serial_time: float = float("nan"), resumed: int = 0):
+    """Results of :func:`run_variant` (in variant order) -> the study Dataset.
+
+    ``serial_time`` is the sum of the task times of the variants run by this call of
+    :func:`compare` (``resumed`` others came from disk): ``speedup = serial_time / wall_time``.
+    """
     import xarray as xr  # noqa: PLC0415
 
     from framework.output import _netcdf_attrs  # noqa: PLC0415
@@ -73,6 +105,9 @@ def assemble(study: StudyConfig, variants: list[Variant], results: list[dict], e
     data = {**_run_vars(variants, results), **_metric_vars(results, completed)}
     n_fluid = np.array([len(f["density"]) if f else 0 for f in finals], np.int64)
     data["n_fluid"] = ("variant", n_fluid, {"units": "1", "long_name": "fluid particles in the final state"})
+    data["pareto"] = ("variant", pareto_mask(data[PARETO_COST][1], data[PARETO_ERROR][1], data["status"][1]),
+                      {"long_name": f"on the Pareto front of {PARETO_ERROR} against {PARETO_COST}: no completed "
+                       "variant is both cheaper and more accurate", "error": PARETO_ERROR, "cost": PARETO_COST})
     if study.study.grid > 0:
         grid = _grid(finals, completed, study.study.grid)
         coords["x"] = ("x", grid, {"units": "code length", "long_name": "common grid of the profiles"})
@@ -83,6 +118,8 @@ def assemble(study: StudyConfig, variants: list[Variant], results: list[dict], e
         data.update(_particle_vars(finals, int(n_fluid.max()) if variants else 0, dimension))
         coords["axis"] = ("axis", list("xyz"[:dimension]), {"long_name": "Cartesian axis"})
     attrs = _study_attrs(study, results, executor, wall_time, interrupted, dimension)
+    attrs.update(message=message, serial_time=serial_time, n_resumed=resumed,
+                 speedup=serial_time / wall_time if wall_time > 0 else float("nan"))
     return xr.Dataset(data, coords=coords, attrs=_netcdf_attrs(attrs))
 
 

@@ -11,18 +11,24 @@ run that follows is timed separately (``wall_time`` = ``startup_time`` +
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import signal
 import socket
 import sys
+import threading
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from framework.config import ConfigError
 from framework.study.config import StudyConfig
+from framework.study.cost import estimate
 from framework.study.dataset import FIELDS, NORMS, assemble
+from framework.study.store import StudyStore
 
 STATUS_NOT_RUN = "interrupted"
 
@@ -82,11 +88,15 @@ def _warm_up(cfg: dict) -> tuple[float, int]:
 
 
 def run_variant(payload: dict) -> dict:
-    """Run one variant and reduce it to metrics and final particle states (plain data).
+    """Run one variant ``repeat`` times and reduce it to metrics and final particle states (plain data).
 
-    Never raises for a failing run: the status and message are part of the result.
-    Importable by reference, so Dask workers run exactly this function.
+    Metrics and states are the first run's; every later run must reproduce them bitwise
+    (else the variant fails, naming the first difference); the timings are the median
+    over the runs, with the loop time's minimum and maximum. Never raises for a failing
+    run: the status and message are part of the result. Importable by reference, so
+    Dask workers run exactly this function.
     """
+    started = time.perf_counter()
     index, cfg = payload["index"], payload["config"]
     result: dict[str, Any] = {"index": index, "status": "failed", "message": "", "metrics": {},
                               "final": None, "snapshots": None, "worker": f"{socket.gethostname()}:{os.getpid()}"}
@@ -98,41 +108,104 @@ def run_variant(payload: dict) -> dict:
             _WARMED.add(key)
         from framework.scheduler import Simulation  # noqa: PLC0415
 
-        sim = Simulation(cfg)
-        with _CompileCounter() as counter:
-            ds = sim.run(progress=False)
-        result.update(status=ds.attrs["status"], message=ds.attrs["message"])
+        repeats = int(payload.get("repeat", 1))
+        timings, first = [], None
+        for k in range(repeats):
+            sim = Simulation(cfg)
+            with _CompileCounter() as counter:
+                ds = sim.run(progress=False)
+            timings.append({name: float(ds.attrs.get(name, np.nan)) for name in _TIMINGS} | {"compiles": counter.count})
+            if ds.attrs["status"] == "interrupted":
+                result.update(status="interrupted", message=ds.attrs["message"] or "interrupted")
+                return result
+            if first is None:
+                first = _fingerprint(ds)
+                _reduce(result, ds, sim, payload)
+                if result["status"] != "completed":
+                    break
+                continue
+            differs = _first_difference(first, _fingerprint(ds))
+            if differs:
+                result.update(status="failed", message=f"not reproducible: repeat {k + 1} of {repeats} differs "
+                              f"from repeat 1 in {differs} (metrics must agree bitwise between repeats)")
+                break
         m = result["metrics"]
-        for name in ("wall_time", "startup_time", "loop_time", "steps", "final_time", "numba_threads",
-                     "particle_steps_per_second", "mass_drift", "energy_drift", "momentum_drift"):
-            m[name] = ds.attrs.get(name, np.nan)
-        m.update(compile_time=compile_time, jit_compiles_warmup=warm_compiles, jit_compiles=counter.count,
-                 total_time=compile_time + m["wall_time"], t_end=float(sim.t_end))
-        for norm in NORMS:
-            for field in FIELDS:
-                for suffix in ("", "_weighted"):
-                    m[f"{norm}_{field}{suffix}"] = ds.attrs.get(f"{norm}_{field}{suffix}", np.nan)
-        if ds.sizes.get("time", 0):  # a run that failed before its first snapshot has none
-            problem = sim.problem
-            window = _shock_window(problem, float(ds["time"].values[-1]), payload)
-            if window is not None:
-                from framework.metrics import run_errors  # noqa: PLC0415
-
-                m["shock_lo"], m["shock_hi"] = window
-                for name, value in run_errors(ds, problem, window=window).items():
-                    weighted = name.endswith("_weighted")
-                    m[name.removesuffix("_weighted") + ("_shock_weighted" if weighted else "_shock")] = value
-            keep = ~ds["boundary"].values.astype(bool)
-            result["final"] = _particles(ds.isel(time=-1), keep)
-            if payload.get("snapshots"):
-                result["snapshots"] = [_particles(ds.isel(time=i), keep) for i in range(ds.sizes["time"])]
-        if result["status"] == "interrupted":
-            result["message"] = result["message"] or "interrupted"
+        m.update(_median_timings(timings, m.get("particle_steps_per_second", np.nan)))
+        m.update(compile_time=compile_time, jit_compiles_warmup=warm_compiles,
+                 total_time=compile_time + m["wall_time"])
     except KeyboardInterrupt:
         result.update(status="interrupted", message="interrupted")
     except Exception as exc:  # noqa: BLE001 - a broken variant must not abort the study
         result.update(status="failed", message=f"{type(exc).__name__}: {exc}")
+    result["metrics"]["task_time"] = time.perf_counter() - started
     return result
+
+
+_TIMINGS = ("wall_time", "startup_time", "loop_time")
+_STATE = ("position", "velocity", "density", "pressure", "internal_energy", "smoothing_length")
+
+
+def _reduce(result: dict, ds, sim, payload: dict) -> None:
+    """Status, metrics, shock-window errors and particle states of the first run into ``result``."""
+    result.update(status=ds.attrs["status"], message=ds.attrs["message"])
+    m = result["metrics"]
+    for name in ("steps", "final_time", "numba_threads", "particle_steps_per_second", "mass_drift",
+                 "energy_drift", "momentum_drift"):
+        m[name] = ds.attrs.get(name, np.nan)
+    m["t_end"] = float(sim.t_end)
+    for norm in NORMS:
+        for field in FIELDS:
+            for suffix in ("", "_weighted"):
+                m[f"{norm}_{field}{suffix}"] = ds.attrs.get(f"{norm}_{field}{suffix}", np.nan)
+    if ds.sizes.get("time", 0):  # a run that failed before its first snapshot has none
+        problem = sim.problem
+        window = _shock_window(problem, float(ds["time"].values[-1]), payload)
+        if window is not None:
+            from framework.metrics import run_errors  # noqa: PLC0415
+
+            m["shock_lo"], m["shock_hi"] = window
+            for name, value in run_errors(ds, problem, window=window).items():
+                weighted = name.endswith("_weighted")
+                m[name.removesuffix("_weighted") + ("_shock_weighted" if weighted else "_shock")] = value
+        keep = ~ds["boundary"].values.astype(bool)
+        result["final"] = _particles(ds.isel(time=-1), keep)
+        if payload.get("snapshots"):
+            result["snapshots"] = [_particles(ds.isel(time=i), keep) for i in range(ds.sizes["time"])]
+
+
+def _fingerprint(ds) -> dict[str, Any]:
+    """What a repeat must reproduce bitwise: the run's non-timing metrics and its last snapshot."""
+    out = {name: ds.attrs.get(name) for name in ("status", "steps", "final_time", "mass_drift", "energy_drift",
+                                                 "momentum_drift")}
+    out.update({name: value for name, value in ds.attrs.items() if name.startswith(NORMS)})
+    if ds.sizes.get("time", 0):
+        last = ds.isel(time=-1)
+        out.update({name: last[name].values for name in _STATE if name in last})
+    return out
+
+
+def _first_difference(a: dict, b: dict) -> str | None:
+    for name in sorted(set(a) | set(b)):
+        x, y = a.get(name), b.get(name)
+        if isinstance(x, str) or isinstance(y, str) or x is None or y is None:
+            same = x == y
+        else:
+            same = np.array_equal(np.asarray(x), np.asarray(y), equal_nan=True)
+        if not same:
+            return name
+    return None
+
+
+def _median_timings(timings: list[dict], first_rate: float) -> dict[str, Any]:
+    """Median wall, start-up and loop time over the repeats, the loop time's spread, and the
+    particle-step rate of the median loop time (the first run's rate times its loop time)."""
+    out: dict[str, Any] = {name: float(np.median([t[name] for t in timings])) for name in _TIMINGS}
+    loops = [t["loop_time"] for t in timings]
+    out.update(loop_time_min=float(np.min(loops)), loop_time_max=float(np.max(loops)), repeats=len(timings),
+               jit_compiles=int(sum(t["compiles"] for t in timings)))
+    if out["loop_time"] != loops[0] and np.isfinite(first_rate) and out["loop_time"] > 0:
+        out["particle_steps_per_second"] = float(first_rate * loops[0] / out["loop_time"])
+    return out
 
 
 def _particles(snap, keep) -> dict:
@@ -180,14 +253,21 @@ def _shock_window(problem, t: float, payload: dict):
 
 # -- executors --------------------------------------------------------------------------------
 def compare(study, workers: int | None = None, scheduler: str | None = None, progress: bool | None = None,
-            overrides: list[str] | None = None):
+            overrides: list[str] | None = None, output: str | Path | None = None, resume: bool = False):
     """Run every variant of ``study`` (StudyConfig, dict or TOML path) -> one xarray.Dataset.
 
     ``workers=N`` runs the variants on a local Dask cluster of N single-threaded worker
     processes on loopback; ``scheduler="tcp://host:port"`` submits them to an existing
-    Dask scheduler; neither runs them in this process. Failed variants are kept with
-    their status and message. Ctrl-C stops the study: what ran is returned, the rest
-    has status ``interrupted``.
+    Dask scheduler; neither runs them in this process. Variants start longest first
+    (:mod:`~framework.study.cost`), one per worker thread at a time. Failed variants are
+    kept with their status and message. A stop signal (Ctrl-C, SIGTERM, SIGHUP) stops the
+    study: what finished is kept, the rest has status ``interrupted``.
+
+    With ``output``, each finished variant is written at once to ``output``'s parts
+    directory (:mod:`~framework.study.store`), the Dataset to ``output`` at the end, and
+    the parts are removed unless the study was interrupted; ``resume=True`` reuses the
+    finished parts of the same variants and runs only the rest. The caller owns the
+    output path (``gsph compare`` holds its lock and applies the overwrite rules).
     """
     study = StudyConfig.load(study, overrides)
     variants = study.variants()
@@ -195,25 +275,109 @@ def compare(study, workers: int | None = None, scheduler: str | None = None, pro
         raise ValueError("give workers (a local cluster) or scheduler (an existing one), not both")
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
+    if resume and output is None:
+        raise ValueError("resume needs the output whose finished variants it reuses")
     t0 = time.perf_counter()
-    results: dict[int, dict] = {}
-    bar = _variant_bar(len(variants), study.study.name, progress)
-    interrupted = False
-    try:
-        if workers is None and scheduler is None:
-            executor = "in-process"
-            interrupted = _run_in_process(study, variants, results, bar)
-        else:
-            executor, interrupted = _run_dask(study, variants, results, bar, workers, scheduler)
-    finally:
-        if bar is not None:
-            bar.close()
-    for v in variants:
-        if v.index not in results:
-            results[v.index] = {"index": v.index, "status": STATUS_NOT_RUN, "message": "study interrupted before "
-                                "this variant finished", "metrics": {}, "final": None, "snapshots": None, "worker": ""}
-    return assemble(study, variants, [results[v.index] for v in variants], executor=executor,
-                    wall_time=time.perf_counter() - t0, interrupted=interrupted)
+    store = StudyStore(output) if output is not None else None
+    results: dict[int, dict] = store.begin(study, variants, resume) if store is not None else {}
+    resumed = len(results)
+    todo = [v for v in longest_first(variants) if v.index not in results]
+    bar = _variant_bar(len(todo), study.study.name, progress)
+    stop = _StudySignals()
+
+    def finish(v, result: dict) -> None:
+        results[v.index] = result
+        if store is not None:
+            with stop.deferred():
+                store.add(v, result)
+        _tick(bar, result, v.label)
+
+    with stop:
+        try:
+            if workers is None and scheduler is None:
+                executor = "in-process"
+                stopped = _run_in_process(study, todo, finish)
+            else:
+                executor, stopped = _run_dask(study, todo, finish, workers, scheduler)
+        finally:
+            stop.ignore()  # from here on the study only records and writes what it has
+            if bar is not None:
+                bar.close()
+        ran = [results[v.index] for v in todo if v.index in results]
+        for v in variants:
+            if v.index not in results:
+                results[v.index] = {"index": v.index, "status": STATUS_NOT_RUN, "message": "study interrupted "
+                                    "before this variant finished", "metrics": {}, "final": None, "snapshots": None,
+                                    "worker": ""}
+        wall = time.perf_counter() - t0
+        serial = float(sum(r["metrics"].get("task_time", 0.0) for r in ran))
+        message = "" if stopped is None else _interruption(stop.received, stopped)
+        ds = assemble(study, variants, [results[v.index] for v in variants], executor=executor, wall_time=wall,
+                      interrupted=stopped is not None, message=message, serial_time=serial, resumed=resumed)
+        if output is not None:
+            from framework.output import write_netcdf  # noqa: PLC0415
+
+            write_netcdf(ds, output)
+            if stopped is None:
+                store.discard()
+    return ds
+
+
+def longest_first(variants: list) -> list:
+    """The variants by estimated cost, longest first (ties and unestimable ones in study order)."""
+    def cost(v) -> float:
+        try:
+            return estimate(v.config)
+        except Exception:  # noqa: BLE001 - an estimate only orders; the run reports real errors
+            return 0.0
+
+    costs = {v.index: cost(v) for v in variants}
+    return sorted(variants, key=lambda v: (-costs[v.index], v.index))
+
+
+class _StudySignals:
+    """While a study runs, the first stop signal raises KeyboardInterrupt (Ctrl-C's behaviour
+    for SIGTERM and SIGHUP too), except inside :meth:`deferred` (writing a finished variant),
+    which raises it once the write is done, and after :meth:`ignore` (assembling and writing
+    the study); later signals are ignored, so the files stay consistent. Main thread only."""
+
+    def __init__(self):
+        self.received = 0
+        self._deferring = False
+        self._ignoring = False
+        self._previous: dict = {}
+
+    def handler(self, signum, frame):
+        if self.received:
+            return
+        self.received = signum
+        if not (self._deferring or self._ignoring):
+            raise KeyboardInterrupt
+
+    def ignore(self) -> None:
+        self._ignoring = True
+
+    @contextlib.contextmanager
+    def deferred(self):
+        self._deferring = True
+        try:
+            yield
+        finally:
+            self._deferring = False
+        if self.received and not self._ignoring:
+            raise KeyboardInterrupt
+
+    def __enter__(self):
+        from framework.scheduler import STOP_SIGNALS  # noqa: PLC0415
+
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {sig: signal.signal(sig, self.handler) for sig in STOP_SIGNALS}
+        return self
+
+    def __exit__(self, *exc):
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        return False
 
 
 def _variant_bar(total: int, name: str, enabled: bool | None):
@@ -232,20 +396,33 @@ def _tick(bar, result: dict, label: str) -> None:
         bar.update(1)
 
 
-def _run_in_process(study, variants, results, bar) -> bool:
-    try:
-        for v in variants:
+def _interruption(signum: int, message: str) -> str:
+    """``interrupted by SIGTERM``: the signal the study got, or the one that stopped a run here."""
+    if signum:
+        return f"interrupted by {signal.Signals(signum).name}"
+    by = message.rpartition(" by ")[2]
+    return f"interrupted by {by}" if by.startswith("SIG") else "interrupted"
+
+
+def _run_in_process(study, todo, finish) -> str | None:
+    """Run ``todo`` here, in order; the interruption message if stopped, else None."""
+    for v in todo:
+        try:
             result = run_variant(v.payload(study))
-            if result["status"] == "interrupted":
-                return True
-            results[v.index] = result
-            _tick(bar, result, v.label)
-    except KeyboardInterrupt:
-        return True
-    return False
+        except KeyboardInterrupt:
+            return "interrupted"
+        if result["status"] == "interrupted":
+            return result["message"] or "interrupted"
+        try:
+            finish(v, result)
+        except KeyboardInterrupt:
+            return "interrupted"
+    return None
 
 
-def _run_dask(study, variants, results, bar, workers, scheduler) -> tuple[str, bool]:
+def _run_dask(study, todo, finish, workers, scheduler) -> tuple[str, str | None]:
+    """Run ``todo`` on Dask, in order, one variant per worker thread at a time (so the
+    longest ones start first everywhere); (executor, interruption message or None)."""
     try:
         from distributed import Client, LocalCluster, as_completed  # noqa: PLC0415
     except ImportError:
@@ -267,26 +444,35 @@ def _run_dask(study, variants, results, bar, workers, scheduler) -> tuple[str, b
         except (OSError, TimeoutError) as exc:
             raise ConfigError(f"cannot connect to the Dask scheduler {scheduler!r}: {exc}") from None
         executor = f"dask scheduler {scheduler}"
-    futures = {}
-    try:
-        for v in variants:
+    pending = list(todo)
+    running: dict = {}
+    done = as_completed()
+
+    def submit() -> None:
+        slots = workers or max(1, sum(client.nthreads().values()))
+        while pending and len(running) < slots:
+            v = pending.pop(0)
             fut = client.submit(run_variant, v.payload(study), pure=False,
                                 key=f"gsph-variant-{v.index}-{os.getpid()}-{time.time_ns()}")
-            futures[fut] = v
-        for fut in as_completed(list(futures)):
-            v = futures[fut]
+            running[fut] = v
+            done.add(fut)
+
+    try:
+        submit()
+        for fut in done:
+            v = running.pop(fut)
             try:
                 result = fut.result()
             except Exception as exc:  # noqa: BLE001 - e.g. a worker that died running it
                 result = {"index": v.index, "status": "failed", "message": f"{type(exc).__name__}: {exc}",
                           "metrics": {}, "final": None, "snapshots": None, "worker": ""}
-            results[v.index] = result
-            _tick(bar, result, v.label)
-        return executor, False
+            finish(v, result)
+            submit()
+        return executor, None
     except KeyboardInterrupt:
-        for fut in futures:
+        for fut in running:
             fut.cancel()
-        return executor, True
+        return executor, "interrupted"
     finally:
         client.close()
         if cluster is not None:

@@ -8,7 +8,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from framework.study.dataset import NONE, varied
+from framework.study.dataset import NONE, PARETO_COST, pareto_mask, varied
 
 
 def _component(cfg: dict, section: str) -> str:
@@ -29,22 +29,31 @@ def columns(norm: str = "L1", weighted: bool = True) -> list[tuple[str, str, str
     errors = [(f"{norm} rho", f"{norm}_density{suffix}"), (f"{norm} v", f"{norm}_velocity{suffix}"),
               (f"{norm} p", f"{norm}_pressure{suffix}"), (f"{norm} rho shock", f"{norm}_density_shock{suffix}")]
     return ([(header, name, "{:.3e}") for header, name in errors]
-            + [("wall s", "wall_time", "{:.3f}"), ("compile s", "compile_time", "{:.2f}"),
+            + [("loop s", "loop_time", "{:.3f}"), ("wall s", "wall_time", "{:.3f}"),
+               ("compile s", "compile_time", "{:.2f}"),
                ("particle-steps/s", "particle_steps_per_second", "{:.3g}")])
 
 
 def table(ds, norm: str = "L1", weighted: bool = True, fmt: Literal["text", "markdown"] = "text") -> str:
-    """The study as a table: method, solver, N (+ other varied keys), errors, cost, status;
-    a legend names the Dataset variable of each measured column."""
+    """The study as a table: method, solver, N (+ other varied keys), errors, cost (and its
+    spread over repeats), Pareto membership, steps, status; a legend names the Dataset
+    variable of each measured column."""
     measured = columns(norm, weighted)
+    error = measured[0][1]
+    front = pareto_mask(ds[PARETO_COST].values, ds[error].values, ds["status"].values)
+    spread = "repeats" in ds and int(ds["repeats"].max()) > 1
     extra = [c for c in varied(ds) if c not in ("method_name", "riemann_name", "problem_n_particles")]
-    header = ["method", "solver", "N"] + extra + [h for h, _, _ in measured] + ["steps", "status"]
+    header = (["method", "solver", "N"] + extra + [h for h, _, _ in measured] + (["spread"] if spread else [])
+              + ["pareto", "steps", "status"])
     rows = []
     for i in range(ds.sizes["variant"]):
         d = describe(ds, i)
         row = [d["method"], d["solver"], str(d["N"])] + [_cell(ds[c].values[i]) for c in extra]
         row += [_num(ds[name].values[i], spec) for _, name, spec in measured]
-        row += [str(int(ds["steps"].values[i])), str(ds["status"].values[i])]
+        if spread:
+            row.append(_num(100 * (ds["loop_time_max"].values[i] - ds["loop_time_min"].values[i])
+                            / ds["loop_time"].values[i], "{:.0f}%"))
+        row += ["*" if front[i] else "", str(int(ds["steps"].values[i])), str(ds["status"].values[i])]
         rows.append(row)
     if fmt == "markdown":
         lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
@@ -58,8 +67,11 @@ def table(ds, norm: str = "L1", weighted: bool = True, fmt: Literal["text", "mar
     notes = [f"variant {i} ({ds['label'].values[i]}): {msg}" for i, msg in failed]
     how = "volume-weighted" if weighted and norm != "Linf" else "per-particle" if norm != "Linf" else "max"
     lines.append("")
-    lines.append(f"{norm} errors ({how}) at the final time; wall s = measured run without compilation "
-                 f"(compile s = one-step warm-up); executor: {ds.attrs.get('executor', '?')}")
+    repeats = f"median of {int(ds['repeats'].max())} runs, spread = (max - min) / median; " if spread else ""
+    lines.append(f"{norm} errors ({how}) at the final time; loop s = the cost: the steps without start-up and "
+                 f"compilation ({repeats}wall s = the whole measured run, compile s = one-step warm-up); "
+                 f"executor: {ds.attrs.get('executor', '?')}")
+    lines.append(f"pareto (*): no completed variant has both a lower {error} and a lower {PARETO_COST}")
     lines.append("variables: " + ", ".join(f"{h} = {name}" for h, name, _ in measured))
     lines += notes
     return "\n".join(lines)
