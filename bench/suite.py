@@ -11,6 +11,8 @@ Sections (all by default, or ``--only``):
 - ``startup``  cold (empty caches) and warm ``gsph run`` of the Sod example;
 - ``memory``   peak memory per particle in 2D (N = 1e5; 1e6 with --large);
 - ``riemann``  star-solver throughput (bench/riemann_throughput.py, short);
+- ``study_workers`` the paper's 8-variant Sod study in-process and on ``--workers 2``: the
+               wall-time ratio (bench/study_workers.py);
 - ``reproductions`` the long reproductions the test suite leaves out (``pytest -m slow``):
                each test's outcome and duration.
 
@@ -28,7 +30,8 @@ import math
 import time
 from pathlib import Path
 
-SECTIONS = ("targets", "steps", "ceiling", "threads", "startup", "memory", "riemann", "reproductions")
+SECTIONS = ("targets", "steps", "ceiling", "threads", "startup", "memory", "riemann", "study_workers",
+            "reproductions")
 DEFAULT_OUT = Path(__file__).resolve().parent / "results.json"
 
 
@@ -177,6 +180,12 @@ def _riemann(args):
     return rows
 
 
+def _study_workers(args):
+    from bench.study_workers import measure  # noqa: PLC0415
+
+    return [measure(quick=args.quick, log=_log)]
+
+
 def _reproductions(args):
     """``pytest -m slow`` in a child process (its own numba threads), one row per test."""
     import subprocess  # noqa: PLC0415
@@ -201,7 +210,7 @@ def _reproductions(args):
 
 _SECTIONS = {"targets": lambda a: run_targets(a.quick), "steps": _steps, "ceiling": _ceiling,
              "threads": _threads, "startup": _startup, "memory": _memory, "riemann": _riemann,
-             "reproductions": _reproductions}
+             "study_workers": _study_workers, "reproductions": _reproductions}
 
 
 # -- targets ------------------------------------------------------------------------------------
@@ -262,6 +271,10 @@ def targets(sections: dict) -> list[dict]:
         worst = max((r for r in mem if r["n_particles"] == top), key=lambda r: r["bytes_per_particle_rss"])
         add(f"2D N = {top}: peak memory per particle (worst: {worst['method']}{worst['options'] or ''})",
             worst["bytes_per_particle_rss"], 1024.0, "B")
+    for r in sections.get("study_workers", {}).get("rows", []):
+        add(f"paper Sod study, 8 variants: --workers {r['workers']} / in-process wall time", r["ratio"], r["target"],
+            "x", note=f"speed-up over the serial sum x{r['workers']['speedup']:.2f} with workers, "
+            f"x{r['in_process']['speedup']:.2f} in-process")
     del ceil
     return rows
 

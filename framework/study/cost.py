@@ -12,13 +12,15 @@ from __future__ import annotations
 
 import numpy as np
 
-#: seconds per particle-step relative to gsph-method2 + HLLC (1D, N = 1e4, one thread,
-#: cubic spline; `python -m bench --only steps` rows and bench.steps.measure for
-#: gsph-pairwise). Other combinations: the method's HLLC factor x the solver's factor.
+#: seconds per particle-step relative to gsph-method2 + HLLC, 1D, N = 1e4, one thread, cubic
+#: spline: the `python -m bench --only steps` rows (bench/results.json) for av-sph and
+#: Methods 1 and 2; gsph-pairwise (not in that table) from ``bench.steps.measure(1, 10_000,
+#: ...)`` against gsph-method2 + HLLC on the same machine. Other combinations: the method's
+#: HLLC factor x the solver's factor.
 RELATIVE_COST = {
     ("gsph-method2", "hllc"): 1.0, ("gsph-method2", "exact"): 1.35, ("gsph-method2", "two-shock"): 1.7,
     ("gsph-method1", "hllc"): 1.0, ("gsph-method1", "exact"): 1.65, ("gsph-method1", "two-shock"): 2.2,
-    ("gsph-pairwise", "hllc"): 1.0, ("gsph-pairwise", "exact"): 1.35,
+    ("gsph-pairwise", "hllc"): 8.4, ("gsph-pairwise", "exact"): 12.6,
     ("av-sph", None): 1.8,
 }
 SOLVER_COST = {"hllc": 1.0, "exact": 1.5, "two-shock": 1.9}

@@ -1,4 +1,4 @@
-"""Study store: each finished variant on disk as it completes, so a killed study keeps it and a resumed one runs the rest.
+"""Study store: each finished variant on disk as it completes, so a killed study keeps it and resumes.
 
 Beside the study output ``OUT.nc`` the directory ``OUT.nc.parts/`` holds ``index.json``
 (the study configuration and its variants) and one netCDF file per finished variant,

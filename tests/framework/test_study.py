@@ -406,3 +406,116 @@ def test_two_dimensional_variants_get_bin_mean_profiles_along_x():
     x = ds["x"].values
     far = (np.abs(x) > 0.3)  # undisturbed at t = 0.05: the waves are within |x| < 0.1
     np.testing.assert_allclose(rho[far], exact[far], rtol=0.1)
+
+
+# -- honest cost: repeats, the Pareto front, longest first ----------------------------------
+def test_pareto_variable_on_a_synthetic_dataset_with_known_membership():
+    from framework.study import pareto_mask
+
+    cost = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 0.5, 6.0, 2.0])
+    err = np.array([0.5, 0.6, 0.2, 0.2, 0.1, 0.01, 0.05, 0.3])
+    status = ["completed"] * 5 + ["failed", "completed", "completed"]
+    # 1 is beaten by 0 (cheaper, better); 3 by 2 (same error, cheaper); 5 failed; 7 beats nothing
+    # cheaper than 2 at a better error than 0: it is on the front
+    assert np.flatnonzero(pareto_mask(cost, err, status)).tolist() == [0, 2, 4, 6, 7]
+    ds = xr.Dataset({"loop_time": ("variant", cost), "L1_density_weighted": ("variant", err),
+                     "status": ("variant", np.array(status, dtype=object)),
+                     "config": ("variant", np.array(['{"problem": {"n_particles": 1}}'] * 8, dtype=object)),
+                     "steps": ("variant", np.ones(8, int)), "message": ("variant", np.array([""] * 8, dtype=object)),
+                     "label": ("variant", np.array([str(i) for i in range(8)], dtype=object))},
+                    attrs={"varied": "[]"})
+    for name in ("L1_velocity_weighted", "L1_pressure_weighted", "L1_density_shock_weighted", "wall_time",
+                 "compile_time", "particle_steps_per_second"):
+        ds[name] = ("variant", np.ones(8))
+    rows = study.table(ds).splitlines()[1:9]
+    header = study.table(ds).splitlines()[0].split()
+    col = header.index("pareto")
+    assert [len(r.split()) > col + 2 for r in rows] == [True, False, True, False, True, False, True, True]
+
+
+def dominated(cost, err, ok):
+    """Brute force: beaten by another completed variant in both cost and error."""
+    return np.array([any(ok[j] and cost[j] <= cost[i] and err[j] <= err[i] and (cost[j], err[j]) != (cost[i], err[i])
+                         for j in range(len(cost))) for i in range(len(cost))])
+
+
+#: 8 small variants: av-sph costs ~1.8x gsph-method2 + HLLC at each N and is less accurate;
+#: cost quadruples from one N to the next (twice the particles, twice the steps)
+EIGHT = {"study": {"name": "eight", "grid": 0, "particles": False, "repeat": 3},
+         "base": {"problem": STANDARD, "riemann": "hllc", "run": {"snapshots": 1, "t_end": 0.1}},
+         "matrix": {"method": ["av-sph", "gsph-method2"], "problem.n_particles": [40, 80, 160, 320]}}
+
+
+@pytest.fixture(scope="module")
+def repeated():
+    return compare(EIGHT), compare(EIGHT)
+
+
+def test_repeat_keeps_the_median_loop_time_and_its_spread_and_the_first_runs_metrics(repeated):
+    ds = repeated[0]
+    assert ds.attrs["n_completed"] == 8 and (ds["repeats"].values == 3).all()
+    lo, mid, hi = ds["loop_time_min"].values, ds["loop_time"].values, ds["loop_time_max"].values
+    assert ((lo <= mid) & (mid <= hi) & (lo > 0)).all()
+    assert (ds["jit_compiles"].values == 0).all()
+    once = compare({**EIGHT, "study": {**EIGHT["study"], "repeat": 1}})
+    assert (once["repeats"].values == 1).all()
+    np.testing.assert_array_equal(once["loop_time_min"].values, once["loop_time"].values)
+    for name in error_names() + ["steps", "final_time", "mass_drift", "energy_drift"]:
+        np.testing.assert_array_equal(ds[name].values, once[name].values, err_msg=name)
+    text = study.table(ds)
+    assert "spread" in text.splitlines()[0] and "median of 3 runs" in text
+
+
+def test_pareto_membership_of_a_repeat_3_study_is_the_same_in_two_runs(repeated):
+    a, b = repeated
+    for ds in (a, b):
+        cost, err = ds["loop_time"].values, ds["L1_density_weighted"].values
+        assert ds["pareto"].dtype == bool and ds["pareto"].attrs["cost"] == "loop_time"
+        np.testing.assert_array_equal(ds["pareto"].values, ~dominated(cost, err, ds["status"].values == "completed"))
+    assert a["pareto"].values.tolist() == b["pareto"].values.tolist()
+    # the front is gsph-method2 at every N: av-sph is dearer and less accurate at each N
+    assert list(a["label"].values[a["pareto"].values]) == [f"method=gsph-method2, problem.n_particles={n}"
+                                                            for n in (40, 80, 160, 320)]
+
+
+def test_a_repeat_that_does_not_reproduce_the_first_fails_loudly(monkeypatch):
+    from framework import scheduler
+
+    real = scheduler.Simulation.run
+    calls = []
+
+    def run(self, progress=None):
+        ds = real(self, progress)
+        calls.append(1)
+        if len(calls) == 3:  # warm-up, repeat 1, then repeat 2 drifts by one ulp
+            ds["density"].values[-1, 5] = np.nextafter(ds["density"].values[-1, 5], np.inf)
+        return ds
+
+    monkeypatch.setattr(scheduler.Simulation, "run", run)
+    ds = compare({**TINY, "study": {"grid": 16, "repeat": 2}, "matrix": {"problem.n_particles": [40]}})
+    assert list(ds["status"].values) == ["failed"]
+    assert ds["message"].values[0] == ("not reproducible: repeat 2 of 2 differs from repeat 1 in density "
+                                       "(metrics must agree bitwise between repeats)")
+
+
+def test_variants_start_longest_first_by_estimated_cost():
+    from framework.study import longest_first
+
+    paper = StudyConfig.load({"base": {"problem": {"name": "sod", "preset": "paper"}, "integrator": "euler",
+                                       "run": {"cfl": 0.3}},
+                              "matrix": {"method": ["gsph-method2", "gsph-pairwise"], "riemann": ["hllc", "exact"],
+                                         "problem.n_particles": [1600, 3200]}})
+    order = [v.label for v in longest_first(paper.variants())]
+    assert order[:2] == ["method=gsph-pairwise, riemann=exact, problem.n_particles=3200",
+                         "method=gsph-pairwise, riemann=hllc, problem.n_particles=3200"]
+    assert order[-1] == "method=gsph-method2, riemann=hllc, problem.n_particles=1600"
+    assert longest_first(paper.variants())[0].index == 7  # submitted last in study order before
+
+
+def test_speedup_against_the_serial_sum_is_stored(in_process, on_cluster):
+    for ds in (in_process, on_cluster):
+        assert ds.attrs["serial_time"] == pytest.approx(float(ds["task_time"].sum()))
+        assert ds.attrs["speedup"] == pytest.approx(ds.attrs["serial_time"] / ds.attrs["wall_time"])
+        assert (ds["task_time"].values >= ds["wall_time"].values).all()
+    # the workers share this process's disk cache: nothing compiled there
+    assert (on_cluster["jit_compiles_warmup"].values == 0).all() and (on_cluster["jit_compiles"].values == 0).all()
