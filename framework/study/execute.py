@@ -258,8 +258,9 @@ def compare(study, workers: int | None = None, scheduler: str | None = None, pro
 
     ``workers=N`` runs the variants on a local Dask cluster of N single-threaded worker
     processes on loopback; ``scheduler="tcp://host:port"`` submits them to an existing
-    Dask scheduler; neither runs them in this process. Variants start longest first
-    (:mod:`~framework.study.cost`), one per worker thread at a time. Failed variants are
+    Dask scheduler; neither runs them in this process, in study order. On Dask the
+    variants start longest first (:mod:`~framework.study.cost`), one per worker thread
+    at a time. Failed variants are
     kept with their status and message. A stop signal (Ctrl-C, SIGTERM, SIGHUP) stops the
     study: what finished is kept, the rest has status ``interrupted``.
 
@@ -281,7 +282,9 @@ def compare(study, workers: int | None = None, scheduler: str | None = None, pro
     store = StudyStore(output) if output is not None else None
     results: dict[int, dict] = store.begin(study, variants, resume) if store is not None else {}
     resumed = len(results)
-    todo = [v for v in longest_first(variants) if v.index not in results]
+    local = workers is None and scheduler is None
+    # in series the order does not change the total; in parallel the longest go first
+    todo = [v for v in (variants if local else longest_first(variants)) if v.index not in results]
     bar = _variant_bar(len(todo), study.study.name, progress)
     stop = _StudySignals()
 
@@ -294,7 +297,7 @@ def compare(study, workers: int | None = None, scheduler: str | None = None, pro
 
     with stop:
         try:
-            if workers is None and scheduler is None:
+            if local:
                 executor = "in-process"
                 stopped = _run_in_process(study, todo, finish)
             else:

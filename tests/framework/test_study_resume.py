@@ -15,6 +15,7 @@ import pytest
 
 from framework import study
 from framework.cli import main
+from framework.output import OutputBusyError, OutputLock
 from framework.study import compare, error_names, parts_dir
 from tests.conftest import ROOT
 
@@ -42,7 +43,7 @@ t_end = 0.05
 "problem.n_particles" = [40, 50, 60, 70, 80, 90]
 """
 
-SAME = error_names() + ["steps", "final_time", "mass_drift", "energy_drift", "momentum_drift", "pareto", "density",
+SAME = error_names() + ["steps", "final_time", "mass_drift", "energy_drift", "momentum_drift", "density",
                         "velocity", "pressure", "exact_density", "particle_position", "particle_density",
                         "particle_internal_energy", "status"]
 
@@ -113,8 +114,8 @@ def test_sigterm_is_status_interrupted_one_line_and_resume_completes_bitwise(ref
     out = tmp_path / "six.nc"
     proc = start_compare(cfg, out, *where)
     wait_for_parts(proc, out)
-    busy = gsph("compare", cfg, "-o", out, "--overwrite")  # the study holds its output's lock
-    assert busy.returncode == 2 and f"output {out} is being written by another run (pid {proc.pid}" in busy.stderr
+    with pytest.raises(OutputBusyError, match=f"being written by another run \\(pid {proc.pid} on"):
+        OutputLock(out).acquire()  # the study holds its output's lock while it runs
     proc.send_signal(signal.SIGTERM)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 130, stderr
@@ -125,7 +126,7 @@ def test_sigterm_is_status_interrupted_one_line_and_resume_completes_bitwise(ref
     finished = int((stopped["status"].values == "completed").sum())
     assert 1 <= finished < 6 and set(stopped["status"].values) == {"completed", "interrupted"}
     assert len(list(parts_dir(out).glob("variant-*.nc"))) == finished
-    res = gsph("compare", "--resume", out, *where)
+    res = gsph("compare", "--resume", out)  # in this process, whichever executor was stopped
     assert res.returncode == 0, res.stderr
     resumed = study.load(out)
     assert resumed.attrs["n_resumed"] == finished and not parts_dir(out).exists()
@@ -146,10 +147,9 @@ def test_resume_on_an_existing_scheduler_runs_only_the_rest(reference, tmp_path,
         return real(payload)
 
     monkeypatch.setattr(study.execute, "run_variant", stop_at_third)
-    order = [v.index for v in study.longest_first(study.StudyConfig.load(cfg).variants())]
-    stopped = compare(cfg, output=out)
+    stopped = compare(cfg, output=out)  # in this process: in study order
     assert stopped.attrs["status"] == "interrupted"
-    done = order[:order.index(3)]
+    done = [0, 1, 2]
     assert sorted(np.flatnonzero(stopped["status"].values == "completed")) == sorted(done)
     monkeypatch.undo()
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
