@@ -422,15 +422,16 @@ def test_pareto_variable_on_a_synthetic_dataset_with_known_membership():
                      "status": ("variant", np.array(status, dtype=object)),
                      "config": ("variant", np.array(['{"problem": {"n_particles": 1}}'] * 8, dtype=object)),
                      "steps": ("variant", np.ones(8, int)), "message": ("variant", np.array([""] * 8, dtype=object)),
-                     "label": ("variant", np.array([str(i) for i in range(8)], dtype=object))},
+                     "label": ("variant", np.array([str(i) for i in range(8)], dtype=object)),
+                     "n_fluid": ("variant", np.ones(8, int))},
                     attrs={"varied": "[]"})
     for name in ("L1_velocity_weighted", "L1_pressure_weighted", "L1_density_shock_weighted", "wall_time",
                  "compile_time", "particle_steps_per_second"):
         ds[name] = ("variant", np.ones(8))
-    rows = study.table(ds).splitlines()[1:9]
-    header = study.table(ds).splitlines()[0].split()
-    col = header.index("pareto")
-    assert [len(r.split()) > col + 2 for r in rows] == [True, False, True, False, True, False, True, True]
+    lines = study.table(ds).splitlines()
+    col = lines[0].index("pareto")  # fixed-width columns
+    assert [r[col] for r in lines[1:9]] == ["*", " ", "*", " ", "*", " ", "*", "*"]
+    assert "pareto (*): no completed variant has both a lower L1_density_weighted and a lower loop_time" in lines
 
 
 def dominated(cost, err, ok):
@@ -439,11 +440,13 @@ def dominated(cost, err, ok):
                          for j in range(len(cost))) for i in range(len(cost))])
 
 
-#: 8 small variants: av-sph costs ~1.8x gsph-method2 + HLLC at each N and is less accurate;
-#: cost quadruples from one N to the next (twice the particles, twice the steps)
+#: 8 small variants: CFL 0.3 and 0.01875 x N = 80 ... 640. The small CFL takes 16x the steps
+#: and is less accurate at each N (forward Euler), so it is dominated by a wide margin; cost
+#: quadruples from one N to the next (twice the particles, twice the steps)
 EIGHT = {"study": {"name": "eight", "grid": 0, "particles": False, "repeat": 3},
-         "base": {"problem": STANDARD, "riemann": "hllc", "run": {"snapshots": 1, "t_end": 0.1}},
-         "matrix": {"method": ["av-sph", "gsph-method2"], "problem.n_particles": [40, 80, 160, 320]}}
+         "base": {"problem": STANDARD, "method": "gsph-method2", "riemann": "hllc",
+                  "run": {"snapshots": 1, "t_end": 0.05}},
+         "matrix": {"run.cfl": [0.3, 0.01875], "problem.n_particles": [80, 160, 320, 640]}}
 
 
 @pytest.fixture(scope="module")
@@ -473,9 +476,9 @@ def test_pareto_membership_of_a_repeat_3_study_is_the_same_in_two_runs(repeated)
         assert ds["pareto"].dtype == bool and ds["pareto"].attrs["cost"] == "loop_time"
         np.testing.assert_array_equal(ds["pareto"].values, ~dominated(cost, err, ds["status"].values == "completed"))
     assert a["pareto"].values.tolist() == b["pareto"].values.tolist()
-    # the front is gsph-method2 at every N: av-sph is dearer and less accurate at each N
-    assert list(a["label"].values[a["pareto"].values]) == [f"method=gsph-method2, problem.n_particles={n}"
-                                                            for n in (40, 80, 160, 320)]
+    # the front is CFL 0.3 at every N: CFL 0.01875 is dearer and less accurate at each N
+    assert list(a["label"].values[a["pareto"].values]) == [f"run.cfl=0.3, problem.n_particles={n}"
+                                                            for n in (80, 160, 320, 640)]
 
 
 def test_a_repeat_that_does_not_reproduce_the_first_fails_loudly(monkeypatch):
