@@ -4,9 +4,11 @@
 Cost is measured without compilation: before the first variant of a component
 combination runs in a process, a one-step warm-up run of it compiles (or loads from
 the disk cache) every numba loop it uses; that time is ``compile_time``. The measured
-run that follows is timed separately (``wall_time`` = ``startup_time`` +
-``loop_time``), and the number of numba compilations during it is recorded
-(``jit_compiles``, 0 when the warm-up did its job).
+runs that follow (``repeat`` of them) are timed separately (``wall_time`` =
+``startup_time`` + ``loop_time``, medians; ``loop_time`` is the cost axis), and the
+number of numba compilations during them is recorded (``jit_compiles``, 0 when the
+warm-up did its job). :func:`compare` runs the variants, writes each finished one
+through :class:`~framework.study.store.StudyStore` and stops cleanly on a signal.
 """
 
 from __future__ import annotations
@@ -258,11 +260,11 @@ def compare(study, workers: int | None = None, scheduler: str | None = None, pro
 
     ``workers=N`` runs the variants on a local Dask cluster of N single-threaded worker
     processes on loopback; ``scheduler="tcp://host:port"`` submits them to an existing
-    Dask scheduler; neither runs them in this process, in study order. On Dask the
-    variants start longest first (:mod:`~framework.study.cost`), one per worker thread
-    at a time. Failed variants are
-    kept with their status and message. A stop signal (Ctrl-C, SIGTERM, SIGHUP) stops the
-    study: what finished is kept, the rest has status ``interrupted``.
+    Dask scheduler; without either they run in this process, in study order. On Dask
+    the variants start longest first (:mod:`~framework.study.cost`), one per worker
+    thread at a time. Failed variants are kept with their status and message. A stop
+    signal (Ctrl-C, SIGTERM, SIGHUP) stops the study: what finished is kept, the rest
+    has status ``interrupted``.
 
     With ``output``, each finished variant is written at once to ``output``'s parts
     directory (:mod:`~framework.study.store`), the Dataset to ``output`` at the end, and

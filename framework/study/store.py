@@ -2,7 +2,8 @@
 
 Beside the study output ``OUT.nc`` the directory ``OUT.nc.parts/`` holds ``index.json``
 (the study configuration and its variants) and one netCDF file per finished variant,
-``variant-<hash of its resolved config>.nc``, each written atomically (a temporary file,
+``variant-<hash of its task>.nc`` (the task: the resolved config and the study settings
+that shape its result: shock window, snapshots, repeat), each written atomically (a temporary file,
 then a rename): a part file is whole or absent, whatever killed the study. A part holds
 the variant's result exactly (metrics as JSON, whose floats round-trip bitwise, and its
 final and snapshot particle states as float64 arrays), so a study assembled from parts
@@ -38,6 +39,7 @@ class StudyStore:
     def __init__(self, output: str | Path):
         self.output = Path(output)
         self.path = parts_dir(output)
+        self._study: StudyConfig | None = None
 
     def exists(self) -> bool:
         return (self.path / "index.json").is_file()
@@ -48,17 +50,18 @@ class StudyStore:
 
     def begin(self, study: StudyConfig, variants: list[Variant], resume: bool) -> dict[int, dict]:
         """Start writing parts; with ``resume`` return the finished results of ``variants``
-        by variant index (matched by resolved config), else discard any earlier parts."""
+        by variant index (matched by task), else discard any earlier parts."""
         if not resume:
             self.discard()
         self.path.mkdir(exist_ok=True)
+        self._study = study
         found = self._finished() if resume else {}
         index = {"study": study.model_dump(mode="json"), "output": self.output.name,
-                 "variants": [{"index": v.index, "label": v.label, "file": _file_name(v)} for v in variants]}
+                 "variants": [{"index": v.index, "label": v.label, "file": self._file_name(v)} for v in variants]}
         _write_text(self.path / "index.json", json.dumps(index, indent=1) + "\n")
         done = {}
         for v in variants:
-            result = found.get(v.config.to_json())
+            result = found.get(self._task(v))
             if result is not None:
                 done[v.index] = {**result, "index": v.index}
         return done
@@ -67,13 +70,21 @@ class StudyStore:
         """Write one finished variant (atomically)."""
         from framework.output import write_netcdf  # noqa: PLC0415
 
-        write_netcdf(_part_dataset(variant, result), self.path / _file_name(variant))
+        write_netcdf(_part_dataset(self._task(variant), variant.label, result), self.path / self._file_name(variant))
 
     def discard(self) -> None:
         shutil.rmtree(self.path, ignore_errors=True)
 
+    def _task(self, variant: Variant) -> str:
+        """What a part must match to stand for ``variant``: its payload without position and label."""
+        payload = {k: v for k, v in variant.payload(self._study).items() if k not in ("index", "label")}
+        return json.dumps(payload, sort_keys=True)
+
+    def _file_name(self, variant: Variant) -> str:
+        return f"variant-{hashlib.sha256(self._task(variant).encode()).hexdigest()[:16]}.nc"
+
     def _finished(self) -> dict[str, dict]:
-        """Resolved config JSON -> result, of every readable part."""
+        """Task JSON -> result, of every readable part."""
         import xarray as xr  # noqa: PLC0415
 
         out = {}
@@ -85,10 +96,6 @@ class StudyStore:
                 continue  # not a part this version wrote: its variant runs again
             out[config] = result
         return out
-
-
-def _file_name(variant: Variant) -> str:
-    return f"variant-{hashlib.sha256(variant.config.to_json().encode()).hexdigest()[:16]}.nc"
 
 
 def _write_text(path: Path, text: str) -> None:
@@ -109,7 +116,7 @@ def _plain(value):
     return value
 
 
-def _part_dataset(variant: Variant, result: dict):
+def _part_dataset(task: str, label: str, result: dict):
     """One result as a Dataset: attrs for status and metrics, the particle states concatenated
     along ``row`` (state 0 the final one, then the snapshots), ``state_start`` their offsets."""
     import xarray as xr  # noqa: PLC0415
@@ -126,7 +133,7 @@ def _part_dataset(variant: Variant, result: dict):
                            else np.zeros(0, np.int64))
     data["state_count"] = ("state", np.array(counts, np.int64))
     data["state_time"] = ("state", np.array([s["time"] for s in states], float))
-    attrs = {"config": variant.config.to_json(), "label": variant.label, "status": result["status"],
+    attrs = {"task": task, "label": label, "status": result["status"],
              "message": result["message"] or "", "worker": result.get("worker", ""),
              "metrics": json.dumps({k: _plain(v) for k, v in result["metrics"].items()}),
              "has_final": int(result["final"] is not None)}
@@ -134,7 +141,7 @@ def _part_dataset(variant: Variant, result: dict):
 
 
 def _part_result(ds) -> tuple[str, dict]:
-    """A part Dataset -> (resolved config JSON, the result it was written from)."""
+    """A part Dataset -> (its task JSON, the result it was written from)."""
     states = []
     for start, count, time in zip(ds["state_start"].values, ds["state_count"].values, ds["state_time"].values):
         rows = slice(int(start), int(start + count))
@@ -145,4 +152,4 @@ def _part_result(ds) -> tuple[str, dict]:
     result = {"status": str(ds.attrs["status"]), "message": str(ds.attrs["message"]),
               "worker": str(ds.attrs["worker"]), "metrics": json.loads(ds.attrs["metrics"]),
               "final": final, "snapshots": snapshots or None}
-    return str(ds.attrs["config"]), result
+    return str(ds.attrs["task"]), result
