@@ -489,9 +489,10 @@ def test_a_repeat_that_does_not_reproduce_the_first_fails_loudly(monkeypatch):
 
     def run(self, progress=None):
         ds = real(self, progress)
-        calls.append(1)
-        if len(calls) == 3:  # warm-up, repeat 1, then repeat 2 drifts by one ulp
-            ds["density"].values[-1, 5] = np.nextafter(ds["density"].values[-1, 5], np.inf)
+        if self.config.run.max_steps != 1:  # not the one-step warm-up
+            calls.append(1)
+            if len(calls) == 2:  # repeat 2 drifts by one ulp
+                ds["density"].values[-1, 5] = np.nextafter(ds["density"].values[-1, 5], np.inf)
         return ds
 
     monkeypatch.setattr(scheduler.Simulation, "run", run)

@@ -56,6 +56,7 @@ def test_compare_writes_the_dataset_prints_the_table_and_draws(compared):
     for column in ("method", "solver", "N", "L1", "rho", "v", "p", "wall", "particle-steps/s", "status"):
         assert column in header
     assert "completed: 2 of 2 variants completed" in res.stdout
+    assert "x over the serial sum" in res.stdout.splitlines()[-2]  # the study's speed-up
     ds = study.load(out)
     assert list(ds["problem_n_particles"].values) == [40, 60]
     assert list(ds["status"].values) == ["completed", "completed"]
@@ -70,6 +71,7 @@ def test_report_prints_the_table_as_text_and_markdown(compared, capsys):
     assert [r[:3] for r in rows] == [["av-sph", "none", "40"], ["av-sph", "none", "60"]]
     ds = study.load(out)
     assert f"{ds['L1_density_weighted'].values[0]:.3e}" in text
+    assert {"loop", "pareto"} <= set(text.splitlines()[0].split())
     assert main(["report", str(out), "--markdown", "--norm", "Linf"]) == 0
     assert capsys.readouterr().out.startswith("| method | solver | N | Linf rho | Linf v | Linf p |")
 
