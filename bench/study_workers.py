@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
 #: the 8 variants; base as in studies/sod_methods.toml
 STUDY = {
     "study": {"name": "paper-sod-8", "grid": 0, "particles": False},
@@ -32,17 +34,17 @@ def measure(quick: bool = False, workers: int = 2, log=print) -> dict:
                  "base": {**STUDY["base"], "run": {**STUDY["base"]["run"], "t_end": 0.5}}}
     compare({**study, "base": {**study["base"], "run": {**study["base"]["run"], "max_steps": 1}}})  # fill caches
     execute._WARMED.clear()  # the in-process study warms up (loads from the disk cache) as the workers do
-    row: dict = {"variants": 8, "workers": workers, "target": TARGET}
-    for name, kwargs in (("in_process", {}), ("workers", {"workers": workers})):
+    row: dict = {"variants": 8, "n_workers": workers, "target": TARGET}
+    for name, kwargs in (("in_process", {}), ("dask", {"workers": workers})):
         t0 = time.perf_counter()
         ds = compare(study, **kwargs)
         wall = time.perf_counter() - t0
-        longest = int(ds["task_time"].argmax())
+        longest = int(np.argmax(ds["task_time"].values))
         row[name] = {"wall_time": wall, "serial_time": ds.attrs["serial_time"], "speedup": ds.attrs["speedup"],
                      "completed": int(ds.attrs["n_completed"]), "longest": str(ds["label"].values[longest]),
                      "longest_time": float(ds["task_time"].values[longest])}
         log(f"  {name:<10}: {wall:6.1f} s (serial sum {ds.attrs['serial_time']:.1f} s, speed-up "
             f"{ds.attrs['speedup']:.2f}x; longest {row[name]['longest']}: {row[name]['longest_time']:.1f} s)")
-    row["ratio"] = row["workers"]["wall_time"] / row["in_process"]["wall_time"]
+    row["ratio"] = row["dask"]["wall_time"] / row["in_process"]["wall_time"]
     log(f"  --workers {workers} / in-process: {row['ratio']:.2f} (target <= {TARGET})")
     return row

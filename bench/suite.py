@@ -272,9 +272,8 @@ def targets(sections: dict) -> list[dict]:
         add(f"2D N = {top}: peak memory per particle (worst: {worst['method']}{worst['options'] or ''})",
             worst["bytes_per_particle_rss"], 1024.0, "B")
     for r in sections.get("study_workers", {}).get("rows", []):
-        add(f"paper Sod study, 8 variants: --workers {r['workers']} / in-process wall time", r["ratio"], r["target"],
-            "x", note=f"speed-up over the serial sum x{r['workers']['speedup']:.2f} with workers, "
-            f"x{r['in_process']['speedup']:.2f} in-process")
+        add(f"paper Sod study, 8 variants: --workers {r['n_workers']} / in-process wall time", r["ratio"],
+            r["target"], "x", note=f"speed-up over the serial sum x{r['dask']['speedup']:.2f} on the workers")
     del ceil
     return rows
 
