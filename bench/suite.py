@@ -13,6 +13,8 @@ Sections (all by default, or ``--only``):
 - ``riemann``  star-solver throughput (bench/riemann_throughput.py, short);
 - ``io``       snapshot I/O ratios: reading positions vs density, a 200- vs a 2-snapshot run,
                the ragged black-hole file vs the dense layout (bench/io.py);
+- ``study_workers`` the paper's 8-variant Sod study in-process and on ``--workers 2``: the
+               wall-time ratio (bench/study_workers.py);
 - ``reproductions`` the long reproductions the test suite leaves out (``pytest -m slow``):
                each test's outcome and duration.
 
@@ -30,7 +32,8 @@ import math
 import time
 from pathlib import Path
 
-SECTIONS = ("targets", "steps", "ceiling", "threads", "startup", "memory", "riemann", "io", "reproductions")
+SECTIONS = ("targets", "steps", "ceiling", "threads", "startup", "memory", "riemann", "io", "study_workers",
+            "reproductions")
 DEFAULT_OUT = Path(__file__).resolve().parent / "results.json"
 
 
@@ -188,6 +191,12 @@ def _io(args):
     return rows
 
 
+def _study_workers(args):
+    from bench.study_workers import measure  # noqa: PLC0415
+
+    return [measure(quick=args.quick, log=_log)]
+
+
 def _reproductions(args):
     """``pytest -m slow`` in a child process (its own numba threads), one row per test."""
     import subprocess  # noqa: PLC0415
@@ -212,7 +221,7 @@ def _reproductions(args):
 
 _SECTIONS = {"targets": lambda a: run_targets(a.quick), "steps": _steps, "ceiling": _ceiling,
              "threads": _threads, "startup": _startup, "memory": _memory, "riemann": _riemann,
-             "io": _io, "reproductions": _reproductions}
+             "io": _io, "study_workers": _study_workers, "reproductions": _reproductions}
 
 
 # -- targets ------------------------------------------------------------------------------------
@@ -277,6 +286,9 @@ def targets(sections: dict) -> list[dict]:
         worst = max((r for r in mem if r["n_particles"] == top), key=lambda r: r["bytes_per_particle_rss"])
         add(f"2D N = {top}: peak memory per particle (worst: {worst['method']}{worst['options'] or ''})",
             worst["bytes_per_particle_rss"], 1024.0, "B")
+    for r in sections.get("study_workers", {}).get("rows", []):
+        add(f"paper Sod study, 8 variants: --workers {r['n_workers']} / in-process wall time", r["ratio"],
+            r["target"], "x", note=f"speed-up over the serial sum x{r['dask']['speedup']:.2f} on the workers")
     del ceil
     return rows
 
