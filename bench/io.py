@@ -2,8 +2,9 @@
 
 - ``read``: loading every position of a 1400-snapshot 1D output against loading its density
   (target <= 2: positions are chunked per whole snapshot like every variable);
-- ``write``: a 200-snapshot Sod run (N = 800) against a 2-snapshot one, in-process and warm
-  (target <= 1.3: an append costs about one snapshot's bytes);
+- ``write``: a 200-snapshot Sod run (N = 800) against a 2-snapshot one with the same steps,
+  in-process and warm, the fastest of interleaved rounds (target <= 1.3: snapshots cost
+  about their compressed bytes);
 - ``size``: the file of a black-hole run (changing particle set, stored ragged) against the
   same Dataset in the dense uncompressed layout files had before (target <= 0.1).
 """
@@ -44,13 +45,21 @@ def read_ratio(tmp: Path, snapshots: int = 1400) -> dict:
             "position_s": seconds["position"], "ratio": seconds["position"] / seconds["density"]}
 
 
-def write_ratio(tmp: Path, n: int = 800, snapshots: int = 200) -> dict:
-    cfg = {**SOD, "problem": {**SOD["problem"], "n_particles": n}, "run": {"t_end": 0.1, "dt": 2.5e-4}}
+def write_ratio(tmp: Path, n: int = 800, snapshots: int = 200, rounds: int = 3) -> dict:
+    # two steps between snapshots: both runs take the same steps, the ratio is the output's
+    cfg = {**SOD, "problem": {**SOD["problem"], "n_particles": n},
+           "run": {"t_end": 0.1, "dt": 0.1 / (2 * (snapshots - 1))}}
     _run({**cfg, "run": {**cfg["run"], "snapshots": 2}}, tmp / "warm.nc")  # compiles
-    few, ds_few = _run({**cfg, "run": {**cfg["run"], "snapshots": 2}}, tmp / "few.nc")
-    many, ds_many = _run({**cfg, "run": {**cfg["run"], "snapshots": snapshots}}, tmp / "many.nc")
-    return {"row": "write", "n_particles": n, "snapshots": snapshots, "few_s": few, "many_s": many,
-            "io_time_few": ds_few.attrs["io_time"], "io_time_many": ds_many.attrs["io_time"], "ratio": many / few}
+    few, many = [], []  # interleaved rounds, the fastest of each (the machine may be shared)
+    for _ in range(rounds):
+        seconds, ds_few = _run({**cfg, "run": {**cfg["run"], "snapshots": 2}}, tmp / "few.nc")
+        few.append(seconds)
+        seconds, ds_many = _run({**cfg, "run": {**cfg["run"], "snapshots": snapshots}}, tmp / "many.nc")
+        many.append(seconds)
+    few, many = min(few), min(many)
+    return {"row": "write", "n_particles": n, "snapshots": snapshots, "rounds": rounds, "few_s": few, "many_s": many,
+            "steps": ds_many.attrs["steps"], "io_time_few": ds_few.attrs["io_time"],
+            "io_time_many": ds_many.attrs["io_time"], "ratio": many / few}
 
 
 def size_ratio(tmp: Path, t_end: float = 40.0, snapshots: int = 5) -> dict:
@@ -74,7 +83,7 @@ def measure(quick: bool = False) -> list[dict]:
     with tempfile.TemporaryDirectory(prefix="gsph-bench-io-") as tmp:
         tmp = Path(tmp)
         rows = [read_ratio(tmp, 140 if quick else 1400),
-                write_ratio(tmp, 200 if quick else 800, 20 if quick else 200),
+                write_ratio(tmp, 200 if quick else 800, 20 if quick else 200, 1 if quick else 3),
                 size_ratio(tmp, 6.0 if quick else 40.0, 4 if quick else 5)]
     for row in rows:
         row["target"] = TARGETS[row["row"]]

@@ -348,6 +348,10 @@ class OutputLock:
         self.release()
 
 
+#: an append waits until the run has gone on for BATCH_SPACING times the last append's
+#: duration (at most BATCH_WAIT seconds): snapshots that come faster are appended together,
+#: so that appending takes at most about 1 / (1 + BATCH_SPACING) of a run's time
+BATCH_SPACING, BATCH_WAIT = 10.0, 5.0
 #: zlib level of the output variables (1: most of level 9's saving at a fraction of its time)
 COMPRESSION = 1
 #: chunk length along the step dimension, and least chunk length along particle and record
@@ -406,15 +410,18 @@ def describe_write_error(path: Path, exc: BaseException, need: int = 0) -> str:
 class SnapshotWriter:
     """Write a run to netCDF as it goes: the file is valid after every snapshot.
 
-    The first call writes everything so far to a temporary file and renames it over
-    ``path`` (an existing file is replaced only once the new run has a snapshot);
-    later calls append the new snapshots and steps along the unlimited ``time``,
-    ``particle``, ``record`` and ``step`` dimensions; ``finish`` sets the final attributes,
-    and ``replace`` rewrites the whole run (after a failure: what the file held before).
+    :meth:`replace` writes the whole run so far (dense) to a temporary file and renames
+    it over ``path`` (an existing file is replaced only once the new run has a snapshot);
+    :meth:`append` adds new snapshots and steps, as arrays, along the unlimited ``time``,
+    ``particle``, ``record`` and ``step`` dimensions through one handle kept open between
+    appends and synced after each (a killed run leaves every appended snapshot readable);
+    :meth:`finish` sets the final attributes and closes it, :meth:`close` closes it.
+    :meth:`due` says whether the run should append now (see BATCH_SPACING): a killed run
+    loses only the snapshots of its last moments, an interrupted or failed one none.
     ``ragged`` (set by the run: its particle set changes) chooses the ragged layout.
     Before an append the free space must hold its uncompressed size; a write that fails
-    raises :class:`OutputWriteError` naming the cause, and leaves ``n_time``, ``n_step``
-    at what the file held before it.
+    raises :class:`OutputWriteError` naming the cause, closes the handle and leaves
+    ``n_time``, ``n_step`` at what the file held before it.
     """
 
     UNLIMITED = ("time", "particle", "step", RECORD)
@@ -423,28 +430,30 @@ class SnapshotWriter:
         self.path = Path(path)
         self.ragged = ragged
         self.n_time = self.n_step = self.n_particle = self.n_record = 0
+        self._nc = None
+        self._attrs: dict = {}  # the attributes the file holds
+        self._due = 0.0  # perf_counter time from which the next append is due
 
-    def _layout(self, ds: xr.Dataset) -> xr.Dataset:
-        return to_ragged(ds) if self.ragged else ds
+    def due(self) -> bool:
+        """Whether the last append ended BATCH_SPACING times its duration ago (or BATCH_WAIT s)."""
+        return time.perf_counter() >= self._due
 
-    def write(self, ds: xr.Dataset) -> None:
-        """First call: ``ds`` is the whole run so far (dense). Later calls: ``ds`` holds only
-        the new snapshots and steps (and every particle id so far)."""
-        if self.n_time == 0:
-            self.replace(ds)
-            return
-        ds = self._layout(ds)
-        need = 2 * sum(var.nbytes for var in ds.variables.values()) + 2**16
+    def append(self, snapshots: list[dict], diagnostics: dict[str, list], attrs: dict) -> None:
+        """Add ``snapshots`` (records as for :func:`build_dataset`), the ``diagnostics`` of the
+        steps since the last append and the attributes of ``attrs`` that changed."""
+        need = 2 * sum(np.asarray(v).nbytes for s in snapshots for v in s.values() if isinstance(v, np.ndarray))
+        need += 2 * 8 * sum(len(v) for v in diagnostics.values()) + 2**16
+        start = time.perf_counter()
         try:
             self._check_space(need)
-            self._append(ds)
+            counts = self._append(snapshots, diagnostics, _netcdf_attrs(attrs))
         except (OSError, RuntimeError) as exc:
+            self.close()
             raise OutputWriteError(f"cannot write snapshot {self.n_time + 1} to {self.path}: "
                                    f"{describe_write_error(self.path, exc, need)}") from exc
-        self.n_time += ds.sizes["time"]
-        self.n_step += ds.sizes["step"]
-        self.n_record += ds.sizes.get(RECORD, 0)
-        self.n_particle = ds.sizes["particle"]
+        self.n_time, self.n_step, self.n_particle, self.n_record = counts
+        end = time.perf_counter()
+        self._due = end + min(BATCH_SPACING * (end - start), BATCH_WAIT)
 
     def _check_space(self, need: int) -> None:
         fs = os.statvfs(self.path.parent)
@@ -453,7 +462,8 @@ class SnapshotWriter:
 
     def replace(self, full: xr.Dataset) -> None:
         """Write the whole run ``full`` (dense) to a temporary file and rename it over ``path``."""
-        full = self._layout(full)
+        self.close()
+        full = to_ragged(full) if self.ragged else full
         tmp = None
         try:
             fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp")
@@ -470,15 +480,22 @@ class SnapshotWriter:
                 Path(tmp).unlink(missing_ok=True)
         self.n_time, self.n_step, self.n_particle = full.sizes["time"], full.sizes["step"], full.sizes["particle"]
         self.n_record = full.sizes.get(RECORD, 0)
+        self._attrs = dict(full.attrs)
+        self._due = 0.0  # the next snapshot is appended at once (and times an append)
 
-    def _open(self):
-        """The file opened for appending, retried while another process holds a lock on it."""
+    def _handle(self):
+        """The file open for appending (opened at the first append, retried while another
+        process holds a lock on it)."""
+        if self._nc is not None:
+            return self._nc
         import netCDF4  # noqa: PLC0415
 
         deadline = time.monotonic() + APPEND_WAIT
         while True:
             try:
-                return netCDF4.Dataset(self.path, "a")
+                self._nc = netCDF4.Dataset(self.path, "a")
+                self._nc.set_auto_maskandscale(False)
+                return self._nc
             except (PermissionError, FileNotFoundError):
                 raise
             except OSError as exc:
@@ -488,29 +505,67 @@ class SnapshotWriter:
                                   "the snapshots written so far are intact") from exc
                 time.sleep(0.1)
 
-    def _append(self, delta: xr.Dataset) -> None:
-        offsets = {"time": self.n_time, "step": self.n_step, RECORD: self.n_record}
-        with self._open() as nc:
-            for name, var in delta.variables.items():
-                dims = var.dims
-                if not set(dims) & {"time", "step", "particle", RECORD}:
-                    continue  # static variables were written with the first snapshot
-                values = var.values
-                key = []
-                for dim, size in zip(dims, var.shape):
-                    if dim in offsets:
-                        key.append(slice(offsets[dim], offsets[dim] + size))
-                    elif dim == "particle" and dims == ("particle",):  # only the new particles
-                        key.append(slice(self.n_particle, size))
-                        values = values[self.n_particle:]
-                    elif dim == "particle":
-                        key.append(slice(0, size))
-                    else:
-                        key.append(slice(None))
-                nc.variables[name][tuple(key)] = values
-            nc.setncatts(_netcdf_attrs(dict(delta.attrs)))
-            nc.sync()
+    def _append(self, snapshots: list[dict], diagnostics: dict[str, list], attrs: dict) -> tuple[int, ...]:
+        """Write the arrays; the new (n_time, n_step, n_particle, n_record)."""
+        nc = self._handle()
+        var = nc.variables
+        t0, t1 = self.n_time, self.n_time + len(snapshots)
+        n_p = max(self.n_particle, max((int(s["ids"].max()) + 1 for s in snapshots if s["ids"].size), default=0))
+        r0 = self.n_record
+        per_particle = [*SNAPSHOT_FIELDS] + [n for n, (dims, _, _) in snapshots[0]["extra"].items()
+                                             if dims[:1] == ("particle",)]
+        for name in per_particle:
+            field = SNAPSHOT_FIELDS.get(name)
+            rows = [s[field] if field else np.asarray(s["extra"][name][1]) for s in snapshots]
+            if self.ragged:
+                values = np.concatenate(rows)
+                var[name][r0:r0 + len(values)] = values
+            else:
+                dense = np.full((len(rows), n_p) + rows[0].shape[1:], np.nan)
+                for k, (snap, row) in enumerate(zip(snapshots, rows)):
+                    dense[k, snap["ids"]] = row
+                var[name][t0:t1, :n_p] = dense
+        r1 = r0 + sum(s["ids"].size for s in snapshots)
+        if self.ragged:
+            var[RECORD_ID][r0:r1] = np.concatenate([s["ids"] for s in snapshots]).astype(np.int64)
+            var[ROW_SIZE][t0:t1] = np.array([s["ids"].size for s in snapshots], np.int64)
+        for name, (dims, _, _) in snapshots[0]["extra"].items():
+            if dims[:1] != ("particle",):
+                var[name][t0:t1] = np.stack([np.asarray(s["extra"][name][1]) for s in snapshots])
+        var["time"][t0:t1] = np.array([s["time"] for s in snapshots], float)
+        var["snapshot_step"][t0:t1] = np.array([s["step"] for s in snapshots], np.int64)
+        if n_p > self.n_particle:  # the new particles' coordinate, mass and boundary flag
+            mass, boundary = np.full(n_p, np.nan), np.zeros(n_p, np.int8)
+            for snap in snapshots:
+                mass[snap["ids"]], boundary[snap["ids"]] = snap["mass"], snap["fixed"]
+            var["particle"][self.n_particle:n_p] = np.arange(self.n_particle, n_p, dtype=np.int64)
+            var["mass"][self.n_particle:n_p] = mass[self.n_particle:]
+            var["boundary"][self.n_particle:n_p] = boundary[self.n_particle:]
+        s0 = self.n_step
+        s1 = s0 + len(diagnostics.get("dt", []))
+        if s1 > s0:
+            var["step"][s0:s1] = np.arange(s0 + 1, s1 + 1, dtype=np.int64)
+            for name, values in diagnostics.items():
+                var[name][s0:s1] = np.asarray(values, float).reshape((s1 - s0,) + var[name].shape[1:])
+        changed = {k: v for k, v in attrs.items() if self._attrs.get(k) != v}
+        if changed:
+            nc.setncatts(changed)
+        nc.sync()
+        self._attrs.update(changed)
+        return t1, s1, n_p, r1
 
     def finish(self, attrs: dict) -> None:
-        with self._open() as nc:
-            nc.setncatts(_netcdf_attrs(attrs))
+        """Set the final attributes and close the file."""
+        try:
+            self._handle().setncatts(_netcdf_attrs(attrs))
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """Close the file if it is open (after a failed write it may not close cleanly)."""
+        nc, self._nc = self._nc, None
+        if nc is not None:
+            try:
+                nc.close()
+            except (OSError, RuntimeError):
+                pass

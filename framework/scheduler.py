@@ -429,7 +429,13 @@ class Simulation:
             pass  # a problem's output variables that cannot be taken of this state: the message stays
 
     def _finish(self, wall0: float):
-        """Release the method's buffers, set the timings, write the output; the Dataset."""
+        """Store the snapshots not yet written, release the method's buffers, set the timings,
+        write the output; the Dataset."""
+        if self.writer is not None and self.writer.n_time and self.failed_state is None and not self._write_failed:
+            try:
+                self._store()
+            except OutputWriteError as exc:
+                self.status, self.message, self._write_failed = "failed", str(exc), True
         end = time.perf_counter()
         release = getattr(self.method, "release", None)
         if release is not None:  # the search buffers and work arrays are not needed for the output
@@ -438,14 +444,18 @@ class Simulation:
         self.wall_time = end - wall0
         self.startup_time = first_step_end - wall0 - self._io_startup
         self.loop_time = end - first_step_end - (self.io_time - self._io_startup)
-        ds = self.dataset()
-        if self.writer is not None:
-            try:
-                self._write_final(ds)
-            except OSError as exc:  # the file keeps what it held; the run's message says why
-                self.status = "failed"
-                self.message = "; ".join(m for m in (self.message if self._write_failed else "", str(exc)) if m)
-                ds.attrs.update(status=self.status, message=self.message)
+        try:
+            ds = self.dataset()
+            if self.writer is not None:
+                try:
+                    self._write_final(ds)
+                except OSError as exc:  # the file keeps what it held; the run's message says why
+                    self.status = "failed"
+                    self.message = "; ".join(m for m in (self.message if self._write_failed else "", str(exc)) if m)
+                    ds.attrs.update(status=self.status, message=self.message)
+        finally:
+            if self.writer is not None:
+                self.writer.close()
         return ds
 
     def _write_final(self, ds) -> None:
@@ -463,7 +473,7 @@ class Simulation:
             last = self.snapshots[writer.n_time - 1]
             writer.finish({**ds.attrs, "steps": last["step"], "final_time": last["time"]})
         elif not writer.path.exists():  # never replace a file with a run that has no snapshot
-            writer.write(ds)
+            writer.replace(ds)
 
     def _guard(self, stage: bool = False) -> int:
         """Stop on unphysical states, or (policy ``floor``) floor them; returns the count floored.
@@ -547,17 +557,22 @@ class Simulation:
 
     def _snapshot(self) -> None:
         self.snapshots.append(self._take())
-        if self.writer is None:
-            return
+        if self.writer is not None and (self.writer.n_time == 0 or self.writer.due()):
+            self._store()
+
+    def _store(self) -> None:
+        """Write the snapshots the file does not hold yet, with the steps up to the last of
+        them: the first as the whole run so far, the others appended (only what is new, so
+        appending stays O(snapshot) however long the run); the time is ``io_time``."""
+        writer = self.writer
         start = time.perf_counter()
         try:
-            n_old, s_old = self.writer.n_time, self.writer.n_step
-            if n_old == 0:
-                self.writer.write(self.dataset())
-            else:  # only what is new: appending stays O(snapshot) however long the run
-                self.writer.write(build_dataset(self.dimension, self.snapshots[n_old:],
-                                                {k: v[s_old:] for k, v in self.diagnostics.items()},
-                                                attrs=self._attrs(), step_offset=s_old))
+            if writer.n_time == 0:
+                writer.replace(self.dataset())
+            elif writer.n_time < len(self.snapshots):
+                end = self.snapshots[-1]["step"]
+                writer.append(self.snapshots[writer.n_time:],
+                              {k: v[writer.n_step:end] for k, v in self.diagnostics.items()}, self._attrs())
         finally:
             spent = time.perf_counter() - start
             self.io_time += spent

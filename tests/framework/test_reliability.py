@@ -240,6 +240,31 @@ def test_sigterm_and_sighup_stop_like_sigint_and_resume_bitwise(warm, tmp_path, 
     assert_same(resumed, load(full))
 
 
+def stored_snapshots(path):
+    try:
+        return load(path).sizes["time"]
+    except (ValueError, OSError):  # read while an append was being written: HDF5 has no isolation
+        return 0
+
+
+def test_sigkill_between_appends_leaves_the_appended_snapshots_readable_and_resumable(warm, tmp_path):
+    """Appends go through one handle kept open and synced after each: a killed run's file
+    holds every snapshot appended before the kill."""
+    out = tmp_path / "killed.nc"
+    proc = start_long_run(warm, out)
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None and stored_snapshots(out) < 3:
+        time.sleep(0.1)
+    proc.kill()
+    proc.communicate(timeout=60)
+    ds = load(out)
+    assert ds.attrs["status"] == "running" and 3 <= ds.sizes["time"] < 50
+    assert np.all(np.isfinite(ds["density"].values)) and ds.sizes["step"] == ds["snapshot_step"].values[-1]
+    res = gsph_run("--resume", out, env=warm["env"])
+    assert res.returncode == 0, res.stderr
+    assert load(out).attrs["status"] == "completed" and load(out).sizes["time"] == 50
+
+
 def test_double_sigint_leaves_a_consistent_file_without_traceback(warm, tmp_path):
     out = tmp_path / "twice.nc"
     proc = start_long_run(warm, out)
