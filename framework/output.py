@@ -68,7 +68,7 @@ def _package_versions() -> dict[str, str]:
 
 
 def build_dataset(dimension: int, snapshots: list[dict], diagnostics: dict[str, list],
-                  extra: dict | None = None, attrs: dict | None = None, step_offset: int = 0) -> xr.Dataset:
+                  extra: dict | None = None, attrs: dict | None = None) -> xr.Dataset:
     """Assemble snapshots (dicts of arrays keyed by field, with ``ids`` and ``time``).
 
     The ``particle`` dimension runs over every id up to the largest seen; a particle
@@ -122,7 +122,7 @@ def build_dataset(dimension: int, snapshots: list[dict], diagnostics: dict[str, 
                  {"units": "code time", "long_name": "snapshot time"}),
         "particle": ("particle", all_ids.astype(np.int64), {"units": "1", "long_name": "stable particle id"}),
         "axis": ("axis", axes, {"units": "1", "long_name": "Cartesian axis"}),
-        "step": ("step", np.arange(step_offset + 1, step_offset + n_steps + 1),
+        "step": ("step", np.arange(1, n_steps + 1),
                  {"units": "1", "long_name": "step number"}),
     }
     return xr.Dataset(data_vars, coords=coords, attrs=_netcdf_attrs(attrs or {}))

@@ -80,8 +80,9 @@ def test_changing_particle_set_is_ragged_compressed_and_reads_back_bitwise(bh_ru
 
 def test_resume_from_a_ragged_file_is_bitwise_the_resume_from_a_dense_one(bh_run, tmp_path):
     """The ragged file loses nothing a resume needs: it continues exactly like one from the
-    dense layout, and like the uninterrupted run to round-off (a resumed black hole stores its
-    particles in id order, so one sum in a velocity may differ in its last bit)."""
+    dense layout, and like the uninterrupted run to round-off (from the first step after the
+    resume one velocity component of two fluid particles differs by a few ulp; both runs keep
+    their particles in id order, so it is not the storage order)."""
     full, _ = bh_run
     resumed = {}
     for ragged in (True, False):

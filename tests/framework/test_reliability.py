@@ -209,7 +209,7 @@ def start_long_run(warm, out, *extra):
 
 def test_second_run_on_the_same_output_exits_2(warm, tmp_path):
     out = tmp_path / "shared.nc"
-    a = start_long_run(warm, out)
+    a = start_long_run(warm, out, "--set", "run.dt=5e-7")  # long enough to outlast the second start
     b = gsph_run(warm["cfg"], "-o", out, "--overwrite", env=warm["env"])
     assert b.returncode == 2, b.stderr
     assert f"output {out} is being written by another run (pid {a.pid} on " in b.stderr, b.stderr
@@ -240,23 +240,33 @@ def test_sigterm_and_sighup_stop_like_sigint_and_resume_bitwise(warm, tmp_path, 
     assert_same(resumed, load(full))
 
 
-def stored_snapshots(path):
-    try:
-        return load(path).sizes["time"]
-    except (ValueError, OSError):  # read while an append was being written: HDF5 has no isolation
-        return 0
+KILLED_AFTER_3 = """
+import os, signal, sys
+from framework.config import RunConfig
+from framework.hookspecs import hookimpl
+from framework.output import SnapshotWriter
+from framework.registry import get_plugin_manager
+from framework.scheduler import Simulation
+
+class Kill:
+    @hookimpl
+    def gsph_after_step(self, simulation):
+        if simulation.writer.n_time >= 3:
+            os.kill(os.getpid(), signal.SIGKILL)
+
+get_plugin_manager().register(Kill())
+cfg = RunConfig.load(sys.argv[1], ["run.dt=2e-6", "run.snapshots=50"])
+Simulation(cfg, writer=SnapshotWriter(sys.argv[2])).run(progress=False)
+"""
 
 
 def test_sigkill_between_appends_leaves_the_appended_snapshots_readable_and_resumable(warm, tmp_path):
-    """Appends go through one handle kept open and synced after each: a killed run's file
-    holds every snapshot appended before the kill."""
+    """Appends go through one handle kept open and synced after each: a run killed between
+    appends (here by itself, once its file holds 3 snapshots) keeps every one appended."""
     out = tmp_path / "killed.nc"
-    proc = start_long_run(warm, out)
-    deadline = time.time() + 120
-    while time.time() < deadline and proc.poll() is None and stored_snapshots(out) < 3:
-        time.sleep(0.1)
-    proc.kill()
-    proc.communicate(timeout=60)
+    proc = subprocess.run([sys.executable, "-c", KILLED_AFTER_3, str(warm["cfg"]), str(out)], cwd=ROOT,
+                          env={**os.environ, **warm["env"]}, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr
     ds = load(out)
     assert ds.attrs["status"] == "running" and 3 <= ds.sizes["time"] < 50
     assert np.all(np.isfinite(ds["density"].values)) and ds.sizes["step"] == ds["snapshot_step"].values[-1]
