@@ -521,5 +521,13 @@ def test_speedup_against_the_serial_sum_is_stored(in_process, on_cluster):
         assert ds.attrs["serial_time"] == pytest.approx(float(ds["task_time"].sum()))
         assert ds.attrs["speedup"] == pytest.approx(ds.attrs["serial_time"] / ds.attrs["wall_time"])
         assert (ds["task_time"].values >= ds["wall_time"].values).all()
-    # the workers share this process's disk cache: nothing compiled there
-    assert (on_cluster["jit_compiles_warmup"].values == 0).all() and (on_cluster["jit_compiles"].values == 0).all()
+    assert (on_cluster["jit_compiles"].values == 0).all()  # nothing compiled while being timed
+
+
+def test_workers_share_the_disk_cache(on_cluster):
+    """Once a study has compiled its loops (the fixture, whatever the cache held before), new
+    workers load them from the disk cache: their warm-up compiles nothing."""
+    again = compare({**MATRIX_2X2X2, "matrix": {**MATRIX_2X2X2["matrix"], "problem.n_particles": [40]}},
+                    workers=2)
+    assert set(again["status"].values) == {"completed"}
+    assert (again["jit_compiles_warmup"].values == 0).all() and (again["jit_compiles"].values == 0).all()
