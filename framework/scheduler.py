@@ -15,7 +15,6 @@ memory or whose fixed ``dt`` needs more than ``max_steps`` steps is refused
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import os
@@ -33,94 +32,17 @@ import numpy as np
 from framework import metrics
 from framework.components import Problem
 from framework.config import ConfigError, RunConfig
+from framework.guards import NumericalInstabilityError, apply_floors, first_bad, first_outside, totals
 from framework.output import SNAPSHOT_FIELDS, OutputWriteError, build_dataset, package_versions
+from framework.preflight import (  # noqa: F401 (the errors: re-exported)
+    GeometryError,
+    UpFrontCheckError,
+    available_memory,
+    check_geometry,
+    check_up_front,
+    memory_estimate,
+)
 from framework.signals import STOP_SIGNALS, _stop_signals, _StopSignals  # noqa: F401 (STOP_SIGNALS: re-export)
-
-
-class UpFrontCheckError(ValueError):
-    """A run that cannot finish, found before it allocates anything; the message names the limit."""
-
-
-class NumericalInstabilityError(RuntimeError):
-    """The state became unphysical; the message names step, time, particle, field and value."""
-
-    def __init__(self, step: int, t: float, particle: int, field: str, value: float, reason: str = ""):
-        self.step, self.time, self.particle, self.field, self.value = step, t, particle, field, value
-        why = f" ({reason})" if reason else ""
-        super().__init__(f"numerical instability at step {step}, t = {t:.6g}: particle {particle} "
-                         f"has {field} = {value:.6g}{why}")
-
-
-class GeometryError(ConfigError):
-    """The problem's periodic box is too small for the kernel support; found at setup,
-    before anything is written, and naming the parameters that would fix it."""
-
-
-@numba.njit(cache=True)
-def _first_bad(rho, p, v):
-    """Index and field code (0 density, 1 pressure, 2 velocity) of the first particle
-    with a non-finite state, density <= 0 or pressure < 0, or (-1, -1)."""
-    n, d = v.shape
-    for i in range(n):
-        if not (rho[i] > 0.0 and np.isfinite(rho[i])):
-            return i, 0
-        if not (p[i] >= 0.0 and np.isfinite(p[i])):
-            return i, 1
-        for k in range(d):
-            if not np.isfinite(v[i, k]):
-                return i, 2
-    return -1, -1
-
-
-@numba.njit(cache=True)
-def _apply_floors(rho, p, e, total_energy, v, gamma, rho_floor, p_floor, fixed):
-    """Raise density and pressure to the floors (U and e follow p); count the particles."""
-    n, d = v.shape
-    count = 0
-    for i in range(n):
-        if fixed[i] or not (np.isfinite(rho[i]) and np.isfinite(p[i])):
-            continue
-        changed = False
-        if rho[i] < rho_floor:
-            rho[i] = rho_floor
-            changed = True
-        if p[i] < p_floor:
-            p[i] = p_floor
-            changed = True
-        if changed:
-            count += 1
-            e[i] = p[i] / ((gamma - 1.0) * rho[i])
-            v2 = 0.0
-            for k in range(d):
-                v2 += v[i, k] * v[i, k]
-            total_energy[i] = e[i] + 0.5 * v2
-    return count
-
-
-@numba.njit(cache=True)
-def _first_outside(x, lo, hi):
-    """Index of the first particle outside [lo, hi] on some axis, or -1."""
-    n, d = x.shape
-    for i in range(n):
-        for k in range(d):
-            if x[i, k] < lo[k] or x[i, k] > hi[k]:
-                return i
-    return -1
-
-
-@numba.njit(cache=True)
-def _totals(m, v, total_energy):
-    """Total mass, momentum (per axis) and energy, summed in particle order."""
-    n, d = v.shape
-    mass, energy = 0.0, 0.0
-    momentum = np.zeros(d)
-    for i in range(n):
-        mass += m[i]
-        energy += m[i] * total_energy[i]
-        for k in range(d):
-            momentum[k] += m[i] * v[i, k]
-    return mass, momentum, energy
-
 
 _GUARDED = ("density", "pressure", "velocity")
 _DIAGNOSTICS = ("step_time", "dt", "total_mass", "total_momentum", "total_energy", "n_active")
@@ -167,23 +89,7 @@ class Simulation:
         self.hook = get_plugin_manager().hook
         self.started = ""
         self._signals = _StopSignals()
-        self._check_up_front()
-
-    def _check_up_front(self) -> None:
-        """Refuse a fixed ``dt`` that needs more than ``max_steps`` steps, and a particle
-        count whose arrays (:func:`memory_estimate`) exceed the available memory."""
-        cfg = self.config.run
-        if cfg.dt is not None and self.t_end / cfg.dt > cfg.max_steps:
-            raise UpFrontCheckError(f"t_end / dt = {self.t_end:g} / {cfg.dt:g} = {self.t_end / cfg.dt:.4g} steps "
-                                    f"exceeds max_steps = {cfg.max_steps}")
-        n = getattr(self.problem.params, "n_particles", None)
-        available = available_memory()
-        if isinstance(n, int) and available is not None:
-            need = memory_estimate(n, self.dimension, len(self.snapshot_times))
-            if need > available:
-                raise UpFrontCheckError(f"n_particles = {n:.4g} needs about {need / 2**30:.3g} GiB "
-                                        f"(state, rates and {len(self.snapshot_times)} snapshots), more than "
-                                        f"the {available / 2**30:.3g} GiB of memory available")
+        check_up_front(self)
 
     @classmethod
     def resume(cls, path: str | Path, overrides: list[str] | None = None, writer=None) -> Simulation:
@@ -241,7 +147,7 @@ class Simulation:
         try:
             self.method.initialise(self.state, resumed=resumed is not None)
         except ValueError:
-            self._check_geometry()
+            check_geometry(self)
             raise
         self.state.require_rates(self.method.evolved)
         bounds = self.problem.domain_bounds()
@@ -254,26 +160,6 @@ class Simulation:
         if getattr(self.method.params, "reorder_every", 0) and not self._reorderable:
             warnings.warn(f"method.reorder_every is ignored: problem {self.problem.name!r} adds or removes "
                           "particles", stacklevel=2)
-
-    def _check_geometry(self) -> None:
-        """Raise :class:`GeometryError` when the kernel support of the widest particle,
-        support * h_max, is more than half the period along a periodic axis."""
-        box = np.asarray(self.problem.periodic_box(), float)
-        h = self.state.fields.get("smoothing_length")
-        if h is None or not h.size:
-            return
-        reach = self.kernel.support * float(np.max(h))
-        axes = [k for k in range(box.size) if 0 < box[k] < 2 * reach]
-        if not axes:
-            return
-        axis = axes[0]
-        fixes = [f"raise problem.{name} (now {value})" for name, value in _box_parameters(self.problem, axis)]
-        if "eta" in self.method.params.model_fields:
-            fixes.append(f"lower method.eta (now {self.method.params.eta:g})")
-        fixes.append(f"use a kernel of smaller support than kernel.name = {self.kernel.name!r}")
-        raise GeometryError(f"problem {self.problem.name!r}: the kernel support {self.kernel.support:g} h_max "
-                            f"= {reach:.3g} exceeds half the periodic box along axis {axis} "
-                            f"({box[axis] / 2:.3g}): {', or '.join(fixes)}")
 
     def _reorder(self) -> None:
         """At a step boundary: store the particles in cell order if the method says it is due."""
@@ -481,23 +367,23 @@ class Simulation:
         cfg, f = self.config.run, self.state.fields
         n_floored = 0
         if cfg.on_instability == "floor":
-            n_floored = _apply_floors(f["density"], f["pressure"], f["internal_energy"], f["total_energy"],
+            n_floored = apply_floors(f["density"], f["pressure"], f["internal_energy"], f["total_energy"],
                                       f["velocity"], self.problem.gamma, cfg.density_floor,
                                       cfg.pressure_floor, self.state.fixed)
             if n_floored:
                 self.method.refresh(self.state)
-                _apply_floors(f["density"], f["pressure"], f["internal_energy"], f["total_energy"],
+                apply_floors(f["density"], f["pressure"], f["internal_energy"], f["total_energy"],
                               f["velocity"], self.problem.gamma, cfg.density_floor, cfg.pressure_floor,
                               self.state.fixed)
         step, where = (self.step + 1, "in an intermediate stage of the integrator") if stage else (self.step, "")
-        i, code = _first_bad(f["density"], f["pressure"], f["velocity"])
+        i, code = first_bad(f["density"], f["pressure"], f["velocity"])
         if i >= 0:
             name = _GUARDED[code]
             value = f[name][i] if name != "velocity" else f[name][i][~np.isfinite(f[name][i])][0]
             raise NumericalInstabilityError(step, self.t, int(self.state.ids[i]), name, float(value), where)
         if self._bounds is not None:
             x = f["position"]
-            i = _first_outside(x, self._bounds[0], self._bounds[1])
+            i = first_outside(x, self._bounds[0], self._bounds[1])
             if i >= 0:
                 raise NumericalInstabilityError(step, self.t, int(self.state.ids[i]), "position",
                                                 float(x[i, np.argmax(np.abs(x[i]))]),
@@ -530,7 +416,7 @@ class Simulation:
 
     def _record(self, dt: float, n_floored: int) -> None:
         f, d = self.state.fields, self.diagnostics
-        mass, momentum, energy = _totals(f["mass"], f["velocity"], f["total_energy"])
+        mass, momentum, energy = totals(f["mass"], f["velocity"], f["total_energy"])
         d["step_time"].append(self.t)
         d["dt"].append(dt)
         d["total_mass"].append(mass)
@@ -633,51 +519,6 @@ def _split_failed_state(ds):
         out[f"failed_{name}"] = var.assign_attrs(long_name=f"{var.attrs['long_name']} in the failed state")
     out.attrs.update(failed_time=float(last["time"]), failed_step=int(last["snapshot_step"]))
     return out
-
-
-def _box_parameters(problem: Problem, axis: int) -> list[tuple[str, int]]:
-    """The integer parameters of ``problem`` whose doubling widens its periodic box along
-    ``axis`` relative to the particle spacing (m / rho)^(1/d) (e.g. sod-2d's ``rows``), with
-    their values: what a too small box asks to raise."""
-
-    def ratio(p: Problem) -> float:
-        state = p.initial_particles()
-        free = ~state.fixed
-        spacing = (state.mass[free] / state.density[free]) ** (1.0 / p.dimension)
-        return float(np.max(spacing)) / float(np.asarray(p.periodic_box(), float)[axis])
-
-    base, found = ratio(problem), []
-    for name, value in problem.params.model_dump().items():
-        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-            continue
-        try:
-            doubled = type(problem)({**problem.params.model_dump(), name: 2 * value})
-            if doubled.dimension == problem.dimension and ratio(doubled) < 0.9 * base:
-                found.append((name, value))
-        except (ValueError, TypeError, ZeroDivisionError, IndexError):
-            continue
-    return found
-
-
-def memory_estimate(n_particles: int, dimension: int, n_snapshots: int) -> int:
-    """Bytes a run of ``n_particles`` needs at least: every particle field (float64, vectors
-    with ``dimension`` components), the rates of the evolved ones, and the snapshot copies."""
-    from framework.particles import FIELDS  # noqa: PLC0415 (scheduler imports stay light)
-
-    per_particle = sum(dimension if kind == "vector" else 1 for kind, *_ in FIELDS.values())
-    return 8 * n_particles * per_particle * (2 + n_snapshots)
-
-
-def available_memory() -> int | None:
-    """Bytes of memory available now (MemAvailable of /proc/meminfo, else free pages), or None."""
-    with contextlib.suppress(OSError, ValueError):
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    with contextlib.suppress(OSError, ValueError, AttributeError):
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    return None
 
 
 def _progress_bar(total: float, start: float, enabled: bool | None):
