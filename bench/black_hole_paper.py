@@ -61,7 +61,7 @@ def config(label: str, args) -> dict:
 def run_one(label: str, cfg: dict, out: Path, threads: int) -> dict:
     """Run one method in a fresh interpreter (its own numba threads), return its numbers."""
     path = out / f"{label}.nc"
-    code = ("import json, sys; from framework.output import SnapshotWriter; "
+    code = ("import json, sys; from framework.writer import SnapshotWriter; "
             "from framework.scheduler import Simulation; "
             "Simulation(json.loads(sys.argv[1]), writer=SnapshotWriter(sys.argv[2])).run(progress=False)")
     env = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}

@@ -21,8 +21,8 @@ TARGETS = {"read": 2.0, "write": 1.3, "size": 0.1}
 
 
 def _run(cfg: dict, out: Path):
-    from framework.output import SnapshotWriter  # noqa: PLC0415
     from framework.scheduler import Simulation  # noqa: PLC0415
+    from framework.writer import SnapshotWriter  # noqa: PLC0415
 
     t0 = time.perf_counter()
     ds = Simulation(cfg, writer=SnapshotWriter(out)).run(progress=False)

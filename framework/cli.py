@@ -82,8 +82,8 @@ def _load_config(path: str, overrides: list[str]):
 
 def _run(args) -> int:
     from framework.config import ConfigError  # noqa: PLC0415
-    from framework.output import SnapshotWriter  # noqa: PLC0415
     from framework.scheduler import Simulation  # noqa: PLC0415
+    from framework.writer import SnapshotWriter  # noqa: PLC0415
 
     if (args.config is None) == (args.resume is None):
         raise CLIError("gsph run: give either CONFIG.toml or --resume OUT.nc")
@@ -122,7 +122,7 @@ def _checked(path: str, check) -> str:
 def _claim(path: str, overwrite: bool, hint: str):
     """The lock of a writable output path that may be (re)written: refuses a path another run
     holds, a non-netCDF or read-only file, and an existing file unless ``overwrite``."""
-    from framework.output import OutputLock, check_output_path, check_replaceable  # noqa: PLC0415
+    from framework.writer import OutputLock, check_output_path, check_replaceable  # noqa: PLC0415
 
     _checked(path, check_output_path)
     lock = OutputLock(path)
@@ -161,8 +161,8 @@ def _resume(path: str, overrides: list[str], out: str):
     from pydantic import ValidationError  # noqa: PLC0415
 
     from framework.config import ConfigError, describe_validation_error  # noqa: PLC0415
-    from framework.output import SnapshotWriter  # noqa: PLC0415
     from framework.scheduler import Simulation  # noqa: PLC0415
+    from framework.writer import SnapshotWriter  # noqa: PLC0415
 
     if not Path(path).is_file():
         raise CLIError(f"cannot resume: {path} does not exist")
@@ -246,7 +246,7 @@ def _add_study_commands(sub) -> None:
 def _check_plotting(png: str | None) -> None:
     if png is None:
         return
-    from framework.output import check_output_path  # noqa: PLC0415
+    from framework.writer import check_output_path  # noqa: PLC0415
 
     try:
         import matplotlib  # noqa: F401, PLC0415

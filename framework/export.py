@@ -132,7 +132,7 @@ def export(path: str | Path, fmt: str, out: str | Path | None = None, times=None
     """Write the snapshots at ``times`` (default: all) of the run output ``path`` as ``fmt``
     (``"vtu"``: ``out`` is the .pvd, default RUN.pvd; ``"xdmf"``: default RUN.xdmf); returns the files.
     Existing files are replaced only with ``overwrite``."""
-    from framework.output import check_output_path  # noqa: PLC0415
+    from framework.writer import check_output_path  # noqa: PLC0415
 
     if fmt not in FORMATS:
         raise ExportError(f"unknown format {fmt!r}; valid: {', '.join(FORMATS)}")

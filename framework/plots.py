@@ -30,8 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from framework import study as st
-from framework.output import follow_umask
 from framework.study.dataset import pareto_front
+from framework.writer import follow_umask
 
 MARKERS = {"av-sph": "o", "gsph-method1": "s", "gsph-method2": "^"}
 _OTHER_MARKERS = ("D", "v", "P", "X", "<", ">", "h")

@@ -33,7 +33,7 @@ from framework import metrics
 from framework.components import Problem
 from framework.config import ConfigError, RunConfig
 from framework.guards import NumericalInstabilityError, apply_floors, first_bad, first_outside, totals
-from framework.output import SNAPSHOT_FIELDS, OutputWriteError, build_dataset, package_versions
+from framework.output import SNAPSHOT_FIELDS, build_dataset, package_versions
 from framework.preflight import (  # noqa: F401 (the errors: re-exported)
     GeometryError,
     UpFrontCheckError,
@@ -43,6 +43,7 @@ from framework.preflight import (  # noqa: F401 (the errors: re-exported)
     memory_estimate,
 )
 from framework.signals import STOP_SIGNALS, _stop_signals, _StopSignals  # noqa: F401 (STOP_SIGNALS: re-export)
+from framework.writer import OutputWriteError
 
 _GUARDED = ("density", "pressure", "velocity")
 _DIAGNOSTICS = ("step_time", "dt", "total_mass", "total_momentum", "total_energy", "n_active")

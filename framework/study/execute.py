@@ -320,7 +320,7 @@ def compare(study, workers: int | None = None, scheduler: str | None = None, pro
         ds = assemble(study, variants, [results[v.index] for v in variants], executor=executor, wall_time=wall,
                       interrupted=stopped is not None, message=message, serial_time=serial, resumed=resumed)
         if output is not None:
-            from framework.output import write_netcdf  # noqa: PLC0415
+            from framework.writer import write_netcdf  # noqa: PLC0415
 
             write_netcdf(ds, output)
             if stopped is None:

@@ -68,7 +68,7 @@ class StudyStore:
 
     def add(self, variant: Variant, result: dict) -> None:
         """Write one finished variant (atomically)."""
-        from framework.output import write_netcdf  # noqa: PLC0415
+        from framework.writer import write_netcdf  # noqa: PLC0415
 
         write_netcdf(_part_dataset(self._task(variant), variant.label, result), self.path / self._file_name(variant))
 

@@ -8,8 +8,9 @@ import pytest
 
 from framework.cli import main
 from framework.export import snapshot
-from framework.output import SnapshotWriter, open_run
+from framework.output import open_run
 from framework.scheduler import Simulation
+from framework.writer import SnapshotWriter
 
 meshio = pytest.importorskip("meshio")
 

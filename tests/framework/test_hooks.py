@@ -9,9 +9,9 @@ import pytest
 import xarray as xr
 
 from framework.hookspecs import hookimpl
-from framework.output import SnapshotWriter
 from framework.registry import get_plugin_manager
 from framework.scheduler import Simulation
+from framework.writer import SnapshotWriter
 from tests.conftest import ROOT
 
 GAMMA = 1.4

@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from framework.hookspecs import hookimpl
-from framework.output import SnapshotWriter, open_run
+from framework.output import open_run
 from framework.registry import get_plugin_manager
 from framework.scheduler import Simulation
+from framework.writer import SnapshotWriter
 from tests.conftest import ROOT
 
 CONFIG = """

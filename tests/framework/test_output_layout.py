@@ -11,9 +11,10 @@ import xarray as xr
 
 from framework.config import RunConfig
 from framework.hookspecs import hookimpl
-from framework.output import SnapshotWriter, open_run, snapshot
+from framework.output import open_run, snapshot
 from framework.registry import get_plugin_manager
 from framework.scheduler import Simulation
+from framework.writer import SnapshotWriter
 from tests.conftest import ROOT
 
 BLACK_HOLE = ["run.t_end=6", "run.snapshots=4"]

@@ -244,7 +244,7 @@ KILLED_AFTER_3 = """
 import os, signal, sys
 from framework.config import RunConfig
 from framework.hookspecs import hookimpl
-from framework.output import SnapshotWriter
+from framework.writer import SnapshotWriter
 from framework.registry import get_plugin_manager
 from framework.scheduler import Simulation
 
@@ -290,9 +290,9 @@ def test_double_sigint_leaves_a_consistent_file_without_traceback(warm, tmp_path
 
 def test_any_exception_is_status_failed_and_a_running_file_names_its_process(tmp_path):
     from framework.hookspecs import hookimpl
-    from framework.output import SnapshotWriter
     from framework.registry import get_plugin_manager
     from framework.scheduler import Simulation
+    from framework.writer import SnapshotWriter
 
     out = tmp_path / "boom.nc"
     seen = {}

@@ -14,8 +14,8 @@ import pytest
 import xarray as xr
 
 from framework import study
-from framework.output import write_netcdf
 from framework.study import StudyConfig, StudyError, compare, error_names, unstack
+from framework.writer import write_netcdf
 
 STANDARD = {"name": "sod", "preset": "standard", "n_particles": 40}
 

@@ -15,8 +15,8 @@ import pytest
 
 from framework import study
 from framework.cli import main
-from framework.output import OutputBusyError, OutputLock
 from framework.study import compare, error_names, parts_dir
+from framework.writer import OutputBusyError, OutputLock
 from tests.conftest import ROOT
 
 #: six quick variants of similar cost: after the first finishes, at least three are left

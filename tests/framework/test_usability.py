@@ -14,9 +14,10 @@ from pydantic import ValidationError
 
 from framework.config import ConfigWarning, RunConfig, describe_validation_error
 from framework.hookspecs import hookimpl
-from framework.output import SnapshotWriter, exact_solution, write_netcdf
+from framework.output import exact_solution
 from framework.registry import get_plugin_manager
 from framework.scheduler import Simulation
+from framework.writer import SnapshotWriter, write_netcdf
 from tests.conftest import ROOT
 from tests.framework.test_registry import _fake_distribution
 
