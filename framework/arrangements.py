@@ -37,6 +37,8 @@ of this file, so an edited relaxation never loads a stale glass.
 from __future__ import annotations
 
 import hashlib
+import os
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -45,7 +47,6 @@ import numpy as np
 
 from framework import codegen
 from framework.codegen import DW, W
-from framework.files import atomic_write
 from framework.neighbours import NeighbourSearch
 
 NAMES = ("lattice", "hexagonal", "glass")
@@ -122,7 +123,10 @@ def glass_cells(counts: tuple[int, ...], kernel: str = "cubic-spline") -> np.nda
         return np.load(path)
     x, _ = relax(counts, kernel)
     path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(path, lambda tmp: np.save(tmp, x, allow_pickle=False), suffix=".npy")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    with os.fdopen(fd, "wb") as fh:
+        np.save(fh, x)
+    os.replace(tmp, path)
     return x
 
 

@@ -31,6 +31,7 @@ import inspect
 import os
 import re
 import sys
+import tempfile
 import textwrap
 import types
 import warnings
@@ -40,7 +41,6 @@ from pathlib import Path
 from typing import Any
 
 from framework import jitcache
-from framework.files import atomic_write
 
 jitcache.install_with_numba()
 
@@ -105,11 +105,11 @@ def bind(key: str, functions: Iterable[Callable], bindings: dict[str, Any],
     try:
         path = cache_dir() / f"{stem}.py"
         if not path.exists():
-            atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+            _write(path, text)
         elif path.read_bytes() != text.encode():
             warnings.warn(f"generated module {path} does not hold its expected text (truncated or edited); "
                           "writing it again", jitcache.CacheWarning, stacklevel=2)
-            atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+            _write(path, text)
     except OSError as exc:
         jitcache.unwritable(os.environ.get("GSPH_CACHE_DIR", "~/.cache/gsph/jit"), exc)
         module = types.ModuleType(name)
@@ -122,6 +122,18 @@ def bind(key: str, functions: Iterable[Callable], bindings: dict[str, Any],
         spec.loader.exec_module(module)
     _loaded[stem] = _bound[memo] = module
     return module
+
+
+def _write(path: Path, text: str) -> None:
+    """Write atomically: a sibling temporary file renamed over ``path`` (none left on failure)."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def _binding_id(value):

@@ -23,13 +23,15 @@ The Agg canvas is used directly, so no display or pyplot state is involved.
 
 from __future__ import annotations
 
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from framework import study as st
-from framework.files import atomic_write
 from framework.study.dataset import pareto_front
+from framework.writer import follow_umask
 
 MARKERS = {"av-sph": "o", "gsph-method1": "s", "gsph-method2": "^"}
 _OTHER_MARKERS = ("D", "v", "P", "X", "<", ">", "h")
@@ -284,5 +286,14 @@ def save_report(ds, path: str | Path, **options) -> Path:
 
 def _save(fig, path: str | Path) -> Path:
     path = Path(path)
-    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format=(path.suffix.lstrip(".") or "png")),
-                        suffix=path.suffix or ".png")
+    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.",
+                               suffix=path.suffix or ".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110, format=(path.suffix.lstrip(".") or "png"))
+        follow_umask(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path

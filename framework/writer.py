@@ -16,16 +16,32 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from framework.files import atomic_write
 from framework.output import RECORD, RECORD_ID, ROW_SIZE, SNAPSHOT_FIELDS, _netcdf_attrs, to_ragged
 
 #: seconds an append waits for a file another process holds with HDF5 file locking
 APPEND_WAIT = 30.0
 
 
+def follow_umask(path: str | Path) -> None:
+    """Give ``path`` the mode a new file gets from the umask (``mkstemp`` makes 0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)
+
+
 def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
     """Write atomically: a temporary file beside ``path``, then rename over it."""
-    return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4"))
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp, engine="netcdf4")
+        follow_umask(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
 
 
 def check_output_path(path: str | Path) -> Path:
@@ -227,13 +243,20 @@ class SnapshotWriter:
         """Write the whole run ``full`` (dense) to a temporary file and rename it over ``path``."""
         self.close()
         full = to_ragged(full) if self.ragged else full
-        unlimited = [d for d in self.UNLIMITED if d in full.dims]
+        tmp = None
         try:
-            atomic_write(self.path, lambda tmp: full.to_netcdf(tmp, engine="netcdf4", unlimited_dims=unlimited,
-                                                               encoding=_encoding(full)))
+            fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp")
+            os.close(fd)
+            full.to_netcdf(tmp, engine="netcdf4", unlimited_dims=[d for d in self.UNLIMITED if d in full.dims],
+                           encoding=_encoding(full))
+            follow_umask(tmp)
+            os.replace(tmp, self.path)
         except (OSError, RuntimeError) as exc:
             need = sum(var.nbytes for var in full.variables.values())
             raise OutputWriteError(f"cannot write {self.path}: {describe_write_error(self.path, exc, need)}") from exc
+        finally:
+            if tmp is not None:
+                Path(tmp).unlink(missing_ok=True)
         self.n_time, self.n_step, self.n_particle = full.sizes["time"], full.sizes["step"], full.sizes["particle"]
         self.n_record = full.sizes.get(RECORD, 0)
         self._attrs = dict(full.attrs)

@@ -15,12 +15,13 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from framework.files import atomic_write
 from framework.study.config import StudyConfig, Variant
 
 _STATE_FIELDS = ("position", "velocity", "density", "pressure", "internal_energy", "smoothing_length")
@@ -57,7 +58,7 @@ class StudyStore:
         found = self._finished() if resume else {}
         index = {"study": study.model_dump(mode="json"), "output": self.output.name,
                  "variants": [{"index": v.index, "label": v.label, "file": self._file_name(v)} for v in variants]}
-        atomic_write(self.path / "index.json", lambda tmp: Path(tmp).write_text(json.dumps(index, indent=1) + "\n"))
+        _write_text(self.path / "index.json", json.dumps(index, indent=1) + "\n")
         done = {}
         for v in variants:
             result = found.get(self._task(v))
@@ -95,6 +96,13 @@ class StudyStore:
                 continue  # not a part this version wrote: its variant runs again
             out[config] = result
         return out
+
+
+def _write_text(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
 
 
 def _plain(value):
